@@ -1,0 +1,43 @@
+cmake_minimum_required(VERSION 3.18)
+project(osclab VERSION 0.1.0 LANGUAGES CXX)
+
+# Simbody 3.7's headers do not compile as C++20 (see docs/architecture.md).
+set(CMAKE_CXX_STANDARD 17)
+set(CMAKE_CXX_STANDARD_REQUIRED ON)
+set(CMAKE_CXX_EXTENSIONS OFF)
+set(CMAKE_EXPORT_COMPILE_COMMANDS ON)
+if(NOT CMAKE_BUILD_TYPE AND NOT CMAKE_CONFIGURATION_TYPES)
+  set(CMAKE_BUILD_TYPE RelWithDebInfo CACHE STRING "Build type" FORCE)
+endif()
+
+find_program(CCACHE_PROGRAM ccache)
+if(CCACHE_PROGRAM)
+  set(CMAKE_CXX_COMPILER_LAUNCHER "${CCACHE_PROGRAM}")
+endif()
+
+find_package(Simbody 3.7 REQUIRED CONFIG)
+find_package(Eigen3 3.3 REQUIRED NO_MODULE)
+find_package(PkgConfig REQUIRED)
+pkg_check_modules(LUA REQUIRED IMPORTED_TARGET lua5.4)
+
+# Warnings for our own targets only (Simbody's headers are system headers).
+add_library(osclab_warnings INTERFACE)
+target_compile_options(osclab_warnings INTERFACE -Wall -Wextra)
+
+# Where installed labs, solutions and docs live; the executable finds them there or in the source tree.
+include(GNUInstallDirs)
+set(OSCLAB_DATA_DIR "${CMAKE_INSTALL_FULL_DATADIR}/osclab")
+
+add_subdirectory(engine)
+foreach(dir sandbox lua_bindings grader app bench)
+  if(EXISTS "${CMAKE_CURRENT_SOURCE_DIR}/${dir}/CMakeLists.txt")
+    add_subdirectory(${dir})
+  endif()
+endforeach()
+
+include(CTest)
+if(BUILD_TESTING)
+  add_subdirectory(tests)
+endif()
+
+install(DIRECTORY labs solutions starters docs DESTINATION "${OSCLAB_DATA_DIR}" OPTIONAL)

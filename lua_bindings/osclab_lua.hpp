@@ -1,0 +1,53 @@
+// The Lua 5.4 API over the engine: the contract between lua_bindings/ (which implements it) and
+// the command, lab runner and grader (app/, grader/), which use it. Only this header and
+// lua_bindings/*.cpp include the engine's Lua-facing glue; no engine header includes Lua.
+#pragma once
+
+#include <string>
+
+#include "engine/controller.hpp"
+#include "engine/types.hpp"
+
+extern "C" {
+#include <lua.h>
+}
+
+namespace osclab::lua {
+
+/// Opens the whole API in a lab script's state: sets global `osclab` (arms, trajectories,
+/// controllers, simulate, plots, vec/mat) and returns 1 (the table) like a luaopen_ function.
+int openOsclab(lua_State* L);
+
+/// Opens only the vector and matrix types in a state (student states get nothing else):
+/// global constructors `vec{...}`, `mat{{...},...}`, and the metatables. Returns 0.
+int openMatrices(lua_State* L);
+
+// ---- Crossing values between states: only numbers, vectors and matrices ----------------------
+void pushVector(lua_State* L, const Vec& v);
+void pushMatrix(lua_State* L, const Mat& m);
+bool isVector(lua_State* L, int idx);
+bool isMatrix(lua_State* L, int idx);
+/// Vector from a vector userdata, an n x 1 matrix, or a Lua table of numbers; raises a Lua error
+/// "bad argument #idx to 'fn' (vector expected, got X)" otherwise.
+Vec checkVector(lua_State* L, int idx);
+Mat checkMatrix(lua_State* L, int idx);
+
+/// Pushes the per-sample context `ctx` that Lua controllers receive: a userdata whose fields are
+/// t, q, qd, q_d, qd_d, qdd_d, x_d, xd_d, xdd_d, gains (a plain table copy of `gains` at stack
+/// index gainsIdx in THIS state, or nil if gainsIdx == 0) and the model's queries at (q, qd):
+/// M, Cqd, g, J, Jdqd, x, xdot, Lambda, manipulability, condition, dof. Queries are computed on
+/// first access. The userdata is valid only while the controller call lasts: any later access
+/// raises "context used after its control sample".
+void pushControlContext(lua_State* L, const ControlContext& ctx, int gainsIdx);
+/// The ControlContext behind a context userdata at idx, or nullptr if idx is not a live context.
+const ControlContext* toControlContext(lua_State* L, int idx);
+/// Ends the life of the context userdata at idx (the simulation calls this after each sample).
+void expireControlContext(lua_State* L, int idx);
+
+/// Copies a plain value (nil, boolean, number, string, vector, matrix, or a table of these, up to
+/// `maxDepth` levels and `maxItems` entries in all) from one state to another. Functions,
+/// userdata other than vectors and matrices, and tables with metatables are refused with a Lua
+/// error raised in `from`. Contexts are copied as new contexts over the same ControlContext.
+void copyValue(lua_State* from, int idx, lua_State* to, int maxDepth = 8, int maxItems = 100000);
+
+}  // namespace osclab::lua

@@ -1,0 +1,56 @@
+#!/usr/bin/env bash
+# Set-up for osclab on Debian 12: installs the Debian packages it needs (only those missing),
+# then configures, builds and installs `osclab` on the PATH (/usr/local/bin by default).
+#
+#   ./setup.sh                 # as root (or with sudo available): packages, build, install
+#   ./setup.sh --no-install    # build in ./build only; run ./build/app/osclab
+#   BUILD_DIR=... PREFIX=... JOBS=... ./setup.sh
+set -euo pipefail
+
+here="$(cd "$(dirname "${BASH_SOURCE[0]}")" && pwd)"
+build_dir="${BUILD_DIR:-$here/build}"
+prefix="${PREFIX:-/usr/local}"
+jobs="${JOBS:-$(nproc)}"
+do_install=1
+for arg in "$@"; do
+  case "$arg" in
+    --no-install) do_install=0 ;;
+    -h|--help) sed -n '2,9p' "$0"; exit 0 ;;
+    *) echo "setup.sh: unknown option '$arg' (expected --no-install or --help)" >&2; exit 2 ;;
+  esac
+done
+
+# Build and test dependencies, all from Debian 12's archive.
+packages=(
+  build-essential cmake pkg-config ccache
+  libsimbody-dev libeigen3-dev liblua5.4-dev lua5.4
+  catch2 libcli11-dev nlohmann-json3-dev
+  gnuplot-nox zip unzip
+)
+
+missing=()
+for p in "${packages[@]}"; do
+  dpkg-query -W -f='${Status}' "$p" 2>/dev/null | grep -q "install ok installed" || missing+=("$p")
+done
+if ((${#missing[@]})); then
+  echo "setup.sh: installing ${missing[*]}"
+  sudo_cmd=()
+  if [ "$(id -u)" -ne 0 ]; then
+    command -v sudo >/dev/null || { echo "setup.sh: need root (or sudo) to install: ${missing[*]}" >&2; exit 1; }
+    sudo_cmd=(sudo)
+  fi
+  "${sudo_cmd[@]}" apt-get update -qq
+  DEBIAN_FRONTEND=noninteractive "${sudo_cmd[@]}" apt-get install -y -qq --no-install-recommends "${missing[@]}"
+fi
+
+cmake -S "$here" -B "$build_dir" -DCMAKE_BUILD_TYPE=RelWithDebInfo -DCMAKE_INSTALL_PREFIX="$prefix"
+cmake --build "$build_dir" -j "$jobs"
+
+if ((do_install)); then
+  if [ -w "$prefix" ] || [ "$(id -u)" -eq 0 ]; then
+    cmake --install "$build_dir"
+  else
+    sudo cmake --install "$build_dir"
+  fi
+  echo "setup.sh: installed osclab to $prefix/bin"
+fi
