@@ -6,6 +6,7 @@
 #include <string>
 
 #include "engine/controller.hpp"
+#include "engine/simulation.hpp"
 #include "engine/types.hpp"
 
 extern "C" {
@@ -49,5 +50,29 @@ void expireControlContext(lua_State* L, int idx);
 /// userdata other than vectors and matrices, and tables with metatables are refused with a Lua
 /// error raised in `from`. Contexts are copied as new contexts over the same ControlContext.
 void copyValue(lua_State* from, int idx, lua_State* to, int maxDepth = 8, int maxItems = 100000);
+
+// ---- Results and plots (the plot functions live in wrap_plot.cpp over plot/) ---------------
+
+/// What osclab.simulate returns to Lua: the run, what was simulated, and a label for legends.
+struct LuaResult {
+  SimulationResult result;
+  SystemDescription plant;
+  std::string label;       // controller name unless the script gave `label = ...`
+};
+/// Pushes a new result userdata (metatable "osclab.Result") owning `r`.
+void pushResult(lua_State* L, LuaResult&& r);
+/// The result at idx, or a Lua error "bad argument #idx (Result expected, got X)".
+LuaResult* checkResult(lua_State* L, int idx);
+
+/// Adds the plotting functions (osclab.plot, osclab.plot_xy, osclab.animate, ...) to the table
+/// at the top of the stack. Implemented in wrap_plot.cpp; openOsclab calls it.
+void openPlots(lua_State* L);
+
+/// The folder that relative output paths (plots, CSVs) resolve against: out/<lab id>/ by
+/// default, or the command's --out. Stored in the state's registry; created on first write.
+void setOutputDirectory(lua_State* L, const std::string& dir);
+std::string outputDirectory(lua_State* L);
+/// Resolves a user-given output file name against outputDirectory() and creates its folder.
+std::string outputPath(lua_State* L, const std::string& name);
 
 }  // namespace osclab::lua

@@ -1,0 +1,75 @@
+// The sandbox for student code: one lua_State per solution (per graded check), never the lab's.
+// Only numbers, vectors and matrices (and plain tables of them) cross between the lab's state and
+// this one (lua::copyValue). Implemented in grader/student_state.cpp; the lab runner uses it for
+// both practice runs (`osclab LAB.lua --solution FILE`) and grading, so they behave the same.
+#pragma once
+
+#include <cstdint>
+#include <memory>
+#include <stdexcept>
+#include <string>
+#include <vector>
+
+extern "C" {
+#include <lua.h>
+}
+
+namespace osclab::grader {
+
+struct SandboxLimits {
+  double loadSeconds = 2.0;                    // wall clock for loading and running the chunk
+  double callSeconds = 2.0;                    // wall clock for ONE call into student code
+  std::int64_t callInstructions = 200'000'000; // VM instructions per call (count hook)
+  std::size_t memoryBytes = 64u << 20;         // the state's allocator refuses beyond this
+  std::size_t printBytes = 16u << 10;          // captured print output kept; the rest is dropped
+};
+
+/// Why student code was stopped; `what()` is the message shown to the student.
+class StudentError : public std::runtime_error {
+ public:
+  enum class Kind {
+    Syntax,     // the file does not compile: "my03.lua:12: '=' expected near 'end'"
+    Runtime,    // an error raised by student code, with file:line
+    Timeout,    // the wall-clock deadline or the instruction budget ran out
+    Memory,     // the memory limit was reached
+    Forbidden,  // a refused operation (binary chunk, __gc metatable, os/io access, ...)
+    BadResult,  // a return value that cannot cross (function, NaN, wrong type)
+    Missing,    // the solution does not define the requested function
+  };
+  StudentError(Kind kind, const std::string& message) : std::runtime_error(message), kind_(kind) {}
+  Kind kind() const { return kind_; }
+  const char* kindName() const;  // "syntax error", "timeout", ...
+
+ private:
+  Kind kind_;
+};
+
+class StudentState {
+ public:
+  explicit StudentState(const SandboxLimits& limits = {});
+  ~StudentState();
+  StudentState(const StudentState&) = delete;
+  StudentState& operator=(const StudentState&) = delete;
+
+  /// Loads a solution file as text only (binary chunks refused) with chunk name "@displayName",
+  /// and runs it under the limits; it must return a table of functions. Throws StudentError.
+  void load(const std::string& path, const std::string& displayName);
+  bool has(const std::string& function) const;
+  std::vector<std::string> functions() const;
+
+  /// Calls the solution's `function` with the top `nargs` values of `from`'s stack (popped,
+  /// copied into this state), under the limits; pushes its first result, copied back, onto
+  /// `from`. Throws StudentError; `from`'s stack is balanced (args popped) either way.
+  void call(lua_State* from, const std::string& function, int nargs);
+
+  /// Captured print output since the last call (bounded, control characters escaped).
+  std::string takeOutput();
+
+  lua_State* state();  // for tests of the sandbox itself
+
+ private:
+  struct Impl;
+  std::unique_ptr<Impl> impl_;
+};
+
+}  // namespace osclab::grader
