@@ -1,0 +1,3 @@
+add_executable(test_trajectory test_trajectory.cpp)
+target_link_libraries(test_trajectory PRIVATE osclab_engine osclab_test_main osclab_warnings)
+catch_discover_tests(test_trajectory)
