@@ -1,0 +1,947 @@
+// The sandbox for student code (see student_state.hpp and docs/sandbox.md).
+//
+// One fresh lua_State per StudentState, with
+//  - an allocator that refuses (never aborts) beyond SandboxLimits::memoryBytes,
+//  - a whitelisted standard library (base minus dofile/loadfile/collectgarbage/warn, string
+//    minus dump, table, math, utf8, coroutine) with guards on the C functions that could do
+//    unbounded work in one call (patterns, string.rep, table.insert/remove/move/concat/sort),
+//  - a count hook enforcing an instruction budget and a wall-clock deadline per call. An abort
+//    (timeout, memory, refused operation, bad result) is sticky: every later hook call raises it
+//    again, and pcall/xpcall/coroutine.resume/coroutine.close rethrow it instead of returning it,
+//    so student code cannot catch it,
+//  - setmetatable refusing __gc, __close and __mode (finalizers run with hooks off; ephemeron
+//    tables make the collector's atomic phase quadratic),
+//  - a host message handler that never calls __tostring,
+//  - only finite numbers, vectors, matrices and plain tables of them crossing back to the lab.
+#include "grader/student_state.hpp"
+
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <cstdio>
+#include <cstdlib>
+#include <cstring>
+#include <fstream>
+#include <sstream>
+#include <utility>
+
+extern "C" {
+#include <lauxlib.h>
+#include <lualib.h>
+}
+
+#ifndef OSCLAB_SANDBOX_NO_MATRICES
+#include "lua_bindings/osclab_lua.hpp"
+#endif
+
+namespace osclab::grader {
+
+const char* StudentError::kindName() const {
+  switch (kind_) {
+    case Kind::Syntax: return "syntax error";
+    case Kind::Runtime: return "runtime error";
+    case Kind::Timeout: return "timeout";
+    case Kind::Memory: return "memory limit";
+    case Kind::Forbidden: return "forbidden";
+    case Kind::BadResult: return "bad result";
+    case Kind::Missing: return "missing";
+  }
+  return "error";
+}
+
+namespace {
+
+using Clock = std::chrono::steady_clock;
+
+constexpr int kHookInterval = 1000;          // VM instructions between hook calls (see below)
+constexpr auto kSlowInterval = std::chrono::milliseconds(1);
+constexpr double kMaxPatternSteps = 5e7;     // matcher steps a pattern call may need at worst
+constexpr std::size_t kMaxSourceBytes = 1u << 20;  // solution files and load() chunks
+constexpr int kMaxCopyDepth = 8;
+constexpr int kMaxCopyItems = 100000;
+
+enum class Abort { None, Timeout, Instructions, Memory, Forbidden, BadResult };
+
+// Everything the sandbox's C functions need, reached from any thread of the state through the
+// allocator's user data (lua_getallocf).
+struct Sandbox {
+  SandboxLimits limits;
+  lua_State* L = nullptr;
+  int solutionRef = LUA_NOREF;
+  std::string displayName;
+
+  // Allocator accounting.
+  std::size_t used = 0;
+  bool unlimited = false;    // while the host copies trusted arguments in
+  bool memoryHit = false;
+
+  // Per-call limits.
+  bool running = false;
+  std::int64_t instructions = 0;
+  std::int64_t budget = 0;
+  Clock::time_point deadline{};
+  Clock::time_point lastHook{};
+  double seconds = 0;        // the wall-clock limit of the current run, for messages
+  Abort abort = Abort::None;
+  std::string abortText;
+
+  std::string output;        // captured print
+  bool outputTruncated = false;
+
+  /// Marks the current run as stopped (first reason wins) and returns the message to raise.
+  const char* stop(Abort why, const std::string& text) {
+    if (abort == Abort::None) {
+      abort = why;
+      abortText = text;
+    }
+    return abortText.c_str();
+  }
+};
+
+using Impl = Sandbox;
+
+Impl* implOf(lua_State* L) {
+  void* ud = nullptr;
+  lua_getallocf(L, &ud);
+  return static_cast<Impl*>(ud);
+}
+
+// Raises the run's abort (no C++ object with a destructor may be alive in the caller's frame).
+[[noreturn]] void raiseAbort(lua_State* L, Impl* I) {
+  lua_pushstring(L, I->abortText.c_str());
+  lua_error(L);
+  std::abort();  // unreachable: lua_error does not return
+}
+
+// Records why the run stops; the caller then raises with raiseAbort in a later statement, so no
+// temporary std::string is alive across the longjmp.
+void markStop(lua_State* L, Abort why, const std::string& text) { implOf(L)->stop(why, text); }
+
+// ---- Allocator: exact accounting, refusal beyond the limit -------------------------------------
+void* sandboxAlloc(void* ud, void* ptr, std::size_t osize, std::size_t nsize) {
+  Impl* I = static_cast<Impl*>(ud);
+  const std::size_t old = ptr ? osize : 0;  // for ptr == NULL, osize is a type tag
+  if (nsize == 0) {
+    std::free(ptr);
+    I->used -= old;
+    return nullptr;
+  }
+  if (nsize > old && !I->unlimited && I->used - old + nsize > I->limits.memoryBytes) {
+    I->memoryHit = true;
+    if (I->running)
+      I->stop(Abort::Memory, "memory limit: the solution needs more than " +
+                                 std::to_string(I->limits.memoryBytes >> 20) + " MiB");
+    return nullptr;  // Lua runs an emergency collection, then raises "not enough memory"
+  }
+  void* p = std::realloc(ptr, nsize);
+  if (p) I->used = I->used - old + nsize;
+  return p;
+}
+
+// ---- Count hook: instruction budget and wall-clock deadline ------------------------------------
+// Every kHookInterval instructions; a thread whose interval took longer than kSlowInterval (huge
+// string comparisons, concatenations, emergency collections) is switched to a check per
+// instruction, so one slow instruction at most overshoots the deadline. Coroutines inherit the
+// hook from the thread that creates them (lua_newthread copies it).
+void countHook(lua_State* L, lua_Debug*) {
+  Impl* I = implOf(L);
+  if (!I->running) return;
+  const int interval = lua_gethookcount(L);
+  I->instructions += interval;
+  if (I->abort != Abort::None) raiseAbort(L, I);
+  const auto now = Clock::now();
+  if (I->instructions > I->budget) {
+    I->stop(Abort::Instructions, "timeout: the solution ran more than " +
+                                     std::to_string(I->budget) + " Lua instructions");
+    raiseAbort(L, I);
+  }
+  if (now > I->deadline) {
+    char buf[64];
+    std::snprintf(buf, sizeof buf, "%.3g", I->seconds);
+    I->stop(Abort::Timeout, std::string("timeout: the solution ran longer than ") + buf + " s");
+    raiseAbort(L, I);
+  }
+  if (interval > 1 && now - I->lastHook > kSlowInterval) lua_sethook(L, countHook, LUA_MASKCOUNT, 1);
+  I->lastHook = now;
+}
+
+// Called by wrappers after any C function that can return control to student code: an abort
+// caught by a student's pcall is raised again.
+void rethrowIfStopped(lua_State* L) {
+  Impl* I = implOf(L);
+  if (I->abort != Abort::None) raiseAbort(L, I);
+}
+
+// ---- Host message handler: never calls __tostring or __name -----------------------------------
+int hostMessageHandler(lua_State* L) {
+  Impl* I = implOf(L);
+  if (I->abort != Abort::None) {
+    lua_pushstring(L, I->abortText.c_str());
+    return 1;
+  }
+  switch (lua_type(L, 1)) {
+    case LUA_TSTRING: lua_settop(L, 1); return 1;
+    case LUA_TNUMBER: lua_pushstring(L, lua_tostring(L, 1)); return 1;
+    default:
+      lua_pushfstring(L, "(error object is a %s value)", lua_typename(L, lua_type(L, 1)));
+      return 1;
+  }
+}
+
+// ---- Wrappers that keep aborts uncatchable ----------------------------------------------------
+int resultsFromBase(lua_State* L, int /*status*/, lua_KContext base) {
+  rethrowIfStopped(L);
+  return lua_gettop(L) - static_cast<int>(base);
+}
+
+// pcall, coroutine.resume, coroutine.close: call the original (upvalue 1) with all arguments,
+// yieldable, then rethrow an abort it may have caught.
+int callOriginalThenRethrow(lua_State* L) {
+  const int n = lua_gettop(L);
+  lua_pushvalue(L, lua_upvalueindex(1));
+  lua_insert(L, 1);
+  lua_callk(L, n, LUA_MULTRET, 0, resultsFromBase);
+  return resultsFromBase(L, LUA_OK, 0);
+}
+
+// The student's xpcall handler runs through this guard: after an abort it is not called at all
+// (hooks are off while an error raised by the hook is being handled, so a looping handler would
+// otherwise never be stopped).
+int guardedMessageHandler(lua_State* L) {
+  Impl* I = implOf(L);
+  if (I->abort != Abort::None) {
+    lua_pushstring(L, I->abortText.c_str());
+    return 1;
+  }
+  lua_pushvalue(L, lua_upvalueindex(1));
+  lua_insert(L, 1);
+  lua_call(L, lua_gettop(L) - 1, 1);
+  return 1;
+}
+
+int sandboxXpcall(lua_State* L) {
+  luaL_checkany(L, 2);
+  lua_pushvalue(L, 2);
+  lua_pushcclosure(L, guardedMessageHandler, 1);
+  lua_replace(L, 2);
+  return callOriginalThenRethrow(L);
+}
+
+// ---- setmetatable: no finalizers, no to-be-closed values, no weak tables ----------------------
+// The check is raw, like the collector's own (luaC_checkfinalizer): a __gc added to the
+// metatable after setmetatable is never called, so checking at setmetatable time is enough.
+int sandboxSetmetatable(lua_State* L) {
+  if (lua_type(L, 2) == LUA_TTABLE) {
+    for (const char* field : {"__gc", "__close", "__mode"}) {
+      lua_pushstring(L, field);
+      const bool present = lua_rawget(L, 2) != LUA_TNIL;
+      lua_pop(L, 1);
+      if (present) {
+        markStop(L, Abort::Forbidden,
+                 std::string("forbidden: setmetatable with a '") + field +
+                     "' field is refused in the sandbox (finalizers, to-be-closed values and weak "
+                     "tables are not allowed)");
+        raiseAbort(L, implOf(L));
+      }
+    }
+  }
+  lua_pushvalue(L, lua_upvalueindex(1));
+  lua_insert(L, 1);
+  lua_call(L, lua_gettop(L) - 1, 1);
+  return 1;
+}
+
+// ---- print: captured, bounded, escaped ---------------------------------------------------------
+void appendEscaped(Impl* I, const char* s, std::size_t n) {
+  for (std::size_t i = 0; i < n; ++i) {
+    if (I->output.size() >= I->limits.printBytes) {
+      if (!I->outputTruncated) I->output += "\n[output truncated]\n";
+      I->outputTruncated = true;
+      return;
+    }
+    const unsigned char c = static_cast<unsigned char>(s[i]);
+    if (c == '\n' || c == '\t' || (c >= 0x20 && c != 0x7f)) {
+      I->output += static_cast<char>(c);
+    } else {  // \r, ESC (terminal control sequences), NUL, ...: shown, never interpreted
+      char buf[8];
+      std::snprintf(buf, sizeof buf, "\\x%02x", c);
+      I->output += buf;
+    }
+  }
+}
+
+// print(...) like Lua's, into the captured output; values other than strings, numbers, booleans
+// and nil print as their type name (no __tostring or __name is called).
+int sandboxPrint(lua_State* L) {
+  Impl* I = implOf(L);
+  const int n = lua_gettop(L);
+  for (int i = 1; i <= n; ++i) {
+    if (i > 1) appendEscaped(I, "\t", 1);
+    std::size_t len = 0;
+    const char* s = nullptr;
+    switch (lua_type(L, i)) {
+      case LUA_TSTRING: s = lua_tolstring(L, i, &len); break;
+      case LUA_TNUMBER:
+        lua_pushvalue(L, i);
+        s = lua_tolstring(L, -1, &len);  // converts the copy, not the argument
+        break;
+      case LUA_TBOOLEAN: s = lua_toboolean(L, i) ? "true" : "false"; len = std::strlen(s); break;
+      default: s = lua_typename(L, lua_type(L, i)); len = std::strlen(s); break;
+    }
+    appendEscaped(I, s, len);
+  }
+  appendEscaped(I, "\n", 1);
+  return 0;
+}
+
+// ---- load: text only, bounded size ----------------------------------------------------------
+int sandboxLoad(lua_State* L) {
+  if (lua_type(L, 1) != LUA_TSTRING) {
+    markStop(L, Abort::Forbidden,
+             "forbidden: load accepts only source text (a string) in the sandbox");
+    raiseAbort(L, implOf(L));
+  }
+  std::size_t len = 0;
+  const char* s = lua_tolstring(L, 1, &len);
+  if (len > 0 && s[0] == LUA_SIGNATURE[0]) {
+    markStop(L, Abort::Forbidden, "forbidden: precompiled (binary) chunks are refused; only "
+                                  "source text can be loaded");
+    raiseAbort(L, implOf(L));
+  }
+  if (len > kMaxSourceBytes) {
+    markStop(L, Abort::Forbidden, "forbidden: load of a chunk larger than 1 MiB");
+    raiseAbort(L, implOf(L));
+  }
+  const char* chunkname = luaL_optstring(L, 2, "=(load)");
+  const bool hasEnv = !lua_isnone(L, 4);
+  if (luaL_loadbufferx(L, s, len, chunkname, "t") != LUA_OK) {
+    rethrowIfStopped(L);  // e.g. the memory limit reached while parsing
+    lua_pushnil(L);
+    lua_insert(L, -2);
+    return 2;  // nil, message: like load
+  }
+  if (hasEnv) {
+    lua_pushvalue(L, 4);
+    if (!lua_setupvalue(L, -2, 1)) lua_pop(L, 1);
+  }
+  return 1;
+}
+
+// ---- Patterns: refuse what can backtrack beyond kMaxPatternSteps ------------------------------
+// Lua's matcher backtracks: for each start position (1 if anchored by '^', else n+1), every
+// single-character item quantified by '*', '+' or '-' can take n+1 lengths, '?' two, and each
+// '%b' or back-reference '%1'..'%9' scans up to n characters; each combination costs at most the
+// pattern's length. So worst-case steps <= starts * (n+1)^(q+r) * 2^o * len(p). A plain find (or
+// a pattern without specials) is memchr + memcmp: n * len(p). Calls whose bound exceeds
+// kMaxPatternSteps (5e7, ~0.1 s) are refused; everything students plausibly write on short
+// strings passes (e.g. '(%w+)=(%w+)' over 300 bytes: 300 * 301^2 * 11 = 3e8 is refused, over
+// 100 bytes it is 1.1e7 and passes).
+std::size_t skipSet(const char* p, std::size_t plen, std::size_t i) {
+  std::size_t j = i + 1;
+  if (j < plen && p[j] == '^') ++j;
+  do {  // the first character of a set is literal, even ']'
+    if (j >= plen) return plen;
+    j += (p[j] == '%') ? 2 : 1;
+  } while (j < plen && p[j] != ']');
+  return j + 1;
+}
+
+double patternWorstCaseSteps(const char* p, std::size_t plen, std::size_t n, bool plain,
+                             bool canAnchor) {
+  const double N = static_cast<double>(n) + 1;
+  const double m = static_cast<double>(std::max<std::size_t>(plen, 1));
+  if (plain) return N * m;
+  const bool anchored = canAnchor && plen > 0 && p[0] == '^';
+  int q = 0, o = 0, r = 0;
+  std::size_t i = anchored ? 1 : 0;
+  while (i < plen) {
+    const char c = p[i];
+    std::size_t end;
+    if (c == '(' || c == ')') { ++i; continue; }
+    if (c == '%') {
+      if (i + 1 >= plen) break;  // malformed: the matcher itself raises
+      const char d = p[i + 1];
+      if (d == 'b') { ++r; i += 4; continue; }
+      if (d == 'f') { i += 2; if (i < plen && p[i] == '[') i = skipSet(p, plen, i); continue; }
+      if (d >= '0' && d <= '9') { ++r; i += 2; continue; }
+      end = i + 2;
+    } else if (c == '[') {
+      end = skipSet(p, plen, i);
+    } else {
+      end = i + 1;
+    }
+    if (end < plen) {
+      const char k = p[end];
+      if (k == '*' || k == '+' || k == '-') { ++q; ++end; }
+      else if (k == '?') { ++o; ++end; }
+    }
+    i = end;
+  }
+  return (anchored ? 1.0 : N) * std::pow(N, q + r) * std::pow(2.0, o) * m;
+}
+
+enum PatternFn { kFind = 0, kMatch = 1, kGmatch = 2, kGsub = 3 };
+const char* const kPatternFnNames[] = {"string.find", "string.match", "string.gmatch",
+                                       "string.gsub"};
+
+void markPatternRefused(lua_State* L, int fn, const char* p, std::size_t plen, std::size_t n,
+                        double steps) {
+  char buf[96];
+  std::snprintf(buf, sizeof buf, "%.2g steps (limit %.2g)", steps, kMaxPatternSteps);
+  std::string shown(p, std::min<std::size_t>(plen, 40));
+  markStop(L, Abort::Forbidden,
+           std::string("forbidden: ") + kPatternFnNames[fn] + " with pattern '" + shown +
+               (plen > 40 ? "...'" : "'") + " over a " + std::to_string(n) +
+               "-byte string could backtrack up to " + buf +
+               "; the sandbox refuses patterns that can backtrack without bound");
+}
+
+int sandboxPattern(lua_State* L) {
+  const int fn = static_cast<int>(lua_tointeger(L, lua_upvalueindex(2)));
+  std::size_t n = 0, plen = 0;
+  luaL_checklstring(L, 1, &n);
+  const char* p = luaL_checklstring(L, 2, &plen);
+  const bool plain = fn == kFind && lua_toboolean(L, 4);
+  const double steps = patternWorstCaseSteps(p, plen, n, plain, fn != kGmatch);
+  if (steps > kMaxPatternSteps) {
+    markPatternRefused(L, fn, p, plen, n, steps);
+    raiseAbort(L, implOf(L));
+  }
+  const int nargs = lua_gettop(L);
+  lua_pushvalue(L, lua_upvalueindex(1));
+  lua_insert(L, 1);
+  lua_call(L, nargs, LUA_MULTRET);  // gsub's replacement function is Lua code: hooked
+  rethrowIfStopped(L);
+  return lua_gettop(L);
+}
+
+// string.rep: Lua's own loop runs n times even when it copies nothing (rep of "").
+int sandboxRep(lua_State* L) {
+  std::size_t l = 0, lsep = 0;
+  luaL_checklstring(L, 1, &l);
+  const lua_Integer n = luaL_checkinteger(L, 2);
+  luaL_optlstring(L, 3, "", &lsep);
+  if (n <= 0 || l + lsep == 0) {
+    lua_pushliteral(L, "");
+    return 1;
+  }
+  const double total = static_cast<double>(l) * static_cast<double>(n) +
+                        static_cast<double>(lsep) * static_cast<double>(n - 1);
+  Impl* I = implOf(L);
+  if (total > static_cast<double>(I->limits.memoryBytes)) {
+    char buf[48];
+    std::snprintf(buf, sizeof buf, "%.3g", total);
+    markStop(L, Abort::Memory, std::string("memory limit: string.rep would build a string of ") +
+                                   buf + " bytes; the limit is " +
+                                   std::to_string(I->limits.memoryBytes >> 20) + " MiB");
+    raiseAbort(L, I);
+  }
+  const int nargs = lua_gettop(L);
+  lua_pushvalue(L, lua_upvalueindex(1));
+  lua_insert(L, 1);
+  lua_call(L, nargs, 1);
+  return 1;
+}
+
+// ---- table library: no lying lengths, no ranges beyond what memory could hold ------------------
+enum TableFn { kInsert = 0, kRemove, kMove, kConcat, kSort, kUnpack };
+const char* const kTableFnNames[] = {"table.insert", "table.remove", "table.move",
+                                     "table.concat", "table.sort",   "table.unpack"};
+
+bool hasAccessMetamethods(lua_State* L, int idx) {
+  if (!lua_getmetatable(L, idx)) return false;
+  bool found = false;
+  for (const char* field : {"__index", "__newindex", "__len"}) {
+    lua_pushstring(L, field);
+    found = found || lua_rawget(L, -2) != LUA_TNIL;
+    lua_pop(L, 1);
+  }
+  lua_pop(L, 1);
+  return found;
+}
+
+int sandboxTable(lua_State* L) {
+  const int fn = static_cast<int>(lua_tointeger(L, lua_upvalueindex(2)));
+  Impl* I = implOf(L);
+  const double maxRange = static_cast<double>(I->limits.memoryBytes / 16);  // one TValue each
+  luaL_checktype(L, 1, LUA_TTABLE);
+  const bool lying = hasAccessMetamethods(L, 1) ||
+                     (fn == kMove && lua_type(L, 5) == LUA_TTABLE && hasAccessMetamethods(L, 5));
+  if (lying) {
+    markStop(L, Abort::Forbidden,
+             std::string("forbidden: ") + kTableFnNames[fn] +
+                 " on a table with __index, __newindex or __len metamethods (its length could "
+                 "lie and make one call run without bound)");
+    raiseAbort(L, I);
+  }
+  double range = 0;
+  if (fn == kMove) {
+    const lua_Integer f = luaL_checkinteger(L, 2), e = luaL_checkinteger(L, 3);
+    range = static_cast<double>(e) - static_cast<double>(f) + 1;
+  } else if (fn == kConcat || fn == kUnpack) {
+    const int first = fn == kConcat ? 3 : 2;
+    const lua_Integer i = luaL_optinteger(L, first, 1);
+    const lua_Integer j = luaL_optinteger(L, first + 1, static_cast<lua_Integer>(lua_rawlen(L, 1)));
+    range = static_cast<double>(j) - static_cast<double>(i) + 1;
+  }
+  if (range > maxRange) {
+    char buf[48];
+    std::snprintf(buf, sizeof buf, "%.3g", range);
+    markStop(L, Abort::Forbidden, std::string("forbidden: ") + kTableFnNames[fn] + " over " + buf +
+                                      " entries, more than the memory limit could hold");
+    raiseAbort(L, I);
+  }
+  const int nargs = lua_gettop(L);
+  lua_pushvalue(L, lua_upvalueindex(1));
+  lua_insert(L, 1);
+  lua_call(L, nargs, LUA_MULTRET);  // sort's comparator is Lua code: hooked
+  rethrowIfStopped(L);
+  return lua_gettop(L);
+}
+
+// math.randomseed() without a seed would seed from the clock: grading must be deterministic.
+int sandboxRandomseed(lua_State* L) {
+  if (lua_gettop(L) == 0) lua_pushinteger(L, 0);
+  const int nargs = lua_gettop(L);
+  lua_pushvalue(L, lua_upvalueindex(1));
+  lua_insert(L, 1);
+  lua_call(L, nargs, LUA_MULTRET);
+  return lua_gettop(L);
+}
+
+// ---- Building the sandbox's globals -------------------------------------------------------
+void wrapField(lua_State* L, int tableIdx, const char* name, lua_CFunction wrapper, int id = -1) {
+  tableIdx = lua_absindex(L, tableIdx);
+  lua_getfield(L, tableIdx, name);
+  int nup = 1;
+  if (id >= 0) {
+    lua_pushinteger(L, id);
+    nup = 2;
+  }
+  lua_pushcclosure(L, wrapper, nup);
+  lua_setfield(L, tableIdx, name);
+}
+
+void removeField(lua_State* L, int tableIdx, const char* name) {
+  tableIdx = lua_absindex(L, tableIdx);
+  lua_pushnil(L);
+  lua_setfield(L, tableIdx, name);
+}
+
+// Locks the metatable of the value on top of the stack (getmetatable returns a marker string).
+void lockMetatable(lua_State* L, const char* marker) {
+  if (lua_getmetatable(L, -1)) {
+    lua_pushstring(L, marker);
+    lua_setfield(L, -2, "__metatable");
+    lua_pop(L, 1);
+  }
+}
+
+int setupSandbox(lua_State* L) {
+  luaL_requiref(L, LUA_GNAME, luaopen_base, 1);
+  lua_pop(L, 1);
+  for (auto [name, open] : {std::pair{LUA_STRLIBNAME, luaopen_string},
+                            std::pair{LUA_TABLIBNAME, luaopen_table},
+                            std::pair{LUA_MATHLIBNAME, luaopen_math},
+                            std::pair{LUA_UTF8LIBNAME, luaopen_utf8},
+                            std::pair{LUA_COLIBNAME, luaopen_coroutine}}) {
+    luaL_requiref(L, name, open, 1);
+    lua_pop(L, 1);
+  }
+
+  lua_pushglobaltable(L);
+  const int G = lua_gettop(L);
+  for (const char* name : {"dofile", "loadfile", "collectgarbage", "warn"}) removeField(L, G, name);
+  lua_pushcfunction(L, sandboxPrint);
+  lua_setfield(L, G, "print");
+  lua_pushcfunction(L, sandboxLoad);
+  lua_setfield(L, G, "load");
+  wrapField(L, G, "setmetatable", sandboxSetmetatable);
+  wrapField(L, G, "pcall", callOriginalThenRethrow);
+  wrapField(L, G, "xpcall", sandboxXpcall);
+
+  lua_getfield(L, G, LUA_STRLIBNAME);
+  removeField(L, -1, "dump");
+  wrapField(L, -1, "rep", sandboxRep);
+  wrapField(L, -1, "find", sandboxPattern, kFind);
+  wrapField(L, -1, "match", sandboxPattern, kMatch);
+  wrapField(L, -1, "gmatch", sandboxPattern, kGmatch);
+  wrapField(L, -1, "gsub", sandboxPattern, kGsub);
+  lua_pop(L, 1);
+  lua_pushliteral(L, "");
+  lockMetatable(L, "the string metatable is locked in the sandbox");
+  lua_pop(L, 1);
+
+  lua_getfield(L, G, LUA_TABLIBNAME);
+  wrapField(L, -1, "insert", sandboxTable, kInsert);
+  wrapField(L, -1, "remove", sandboxTable, kRemove);
+  wrapField(L, -1, "move", sandboxTable, kMove);
+  wrapField(L, -1, "concat", sandboxTable, kConcat);
+  wrapField(L, -1, "sort", sandboxTable, kSort);
+  wrapField(L, -1, "unpack", sandboxTable, kUnpack);
+  lua_pop(L, 1);
+
+  lua_getfield(L, G, LUA_MATHLIBNAME);
+  wrapField(L, -1, "randomseed", sandboxRandomseed);
+  lua_getfield(L, -1, "randomseed");
+  lua_call(L, 0, 0);  // fixed seed
+  lua_pop(L, 1);
+
+  lua_getfield(L, G, LUA_COLIBNAME);
+  wrapField(L, -1, "resume", callOriginalThenRethrow);
+  wrapField(L, -1, "close", callOriginalThenRethrow);
+  lua_pop(L, 1);
+
+#ifndef OSCLAB_SANDBOX_NO_MATRICES
+  lua::openMatrices(L);
+  // Students must not reach the shared metatables of vectors and matrices (a Lua __gc put there
+  // would run with hooks off).
+  lua_getglobal(L, "vec");
+  lua_newtable(L);
+  lua_pushnumber(L, 0);
+  lua_rawseti(L, -2, 1);
+  lua_call(L, 1, 1);
+  lockMetatable(L, "locked");
+  lua_pop(L, 1);
+  lua_getglobal(L, "mat");
+  lua_newtable(L);
+  lua_newtable(L);
+  lua_pushnumber(L, 0);
+  lua_rawseti(L, -2, 1);
+  lua_rawseti(L, -2, 1);
+  lua_call(L, 1, 1);
+  lockMetatable(L, "locked");
+  lua_pop(L, 1);
+#endif
+  lua_settop(L, 0);
+  return 0;
+}
+
+// ---- Crossing values -----------------------------------------------------------------------
+#ifdef OSCLAB_SANDBOX_NO_MATRICES
+// Plain values only (numbers, strings, booleans, nil, tables of these without metatables);
+// errors are raised in `from`. Stand-in for lua::copyValue while the bindings are not built.
+void copyPlain(lua_State* from, int idx, lua_State* to, int depth, int& items) {
+  idx = lua_absindex(from, idx);
+  if (++items > kMaxCopyItems)
+    luaL_error(from, "value too large to cross (more than %d items)", kMaxCopyItems);
+  if (!lua_checkstack(to, 4) || !lua_checkstack(from, 4)) luaL_error(from, "stack overflow");
+  switch (lua_type(from, idx)) {
+    case LUA_TNIL: lua_pushnil(to); break;
+    case LUA_TBOOLEAN: lua_pushboolean(to, lua_toboolean(from, idx)); break;
+    case LUA_TNUMBER:
+      if (lua_isinteger(from, idx)) lua_pushinteger(to, lua_tointeger(from, idx));
+      else lua_pushnumber(to, lua_tonumber(from, idx));
+      break;
+    case LUA_TSTRING: {
+      std::size_t len = 0;
+      const char* s = lua_tolstring(from, idx, &len);
+      lua_pushlstring(to, s, len);
+      break;
+    }
+    case LUA_TTABLE:
+      if (depth >= kMaxCopyDepth) luaL_error(from, "table nested deeper than %d levels", kMaxCopyDepth);
+      if (lua_getmetatable(from, idx)) luaL_error(from, "a table with a metatable cannot cross");
+      lua_newtable(to);
+      lua_pushnil(from);
+      while (lua_next(from, idx)) {
+        copyPlain(from, -2, to, depth + 1, items);
+        copyPlain(from, -1, to, depth + 1, items);
+        lua_rawset(to, -3);
+        lua_pop(from, 1);
+      }
+      break;
+    default:
+      luaL_error(from, "a %s value cannot cross between the lab and the solution",
+                 luaL_typename(from, idx));
+  }
+}
+#endif
+
+void copyAcross(lua_State* from, int idx, lua_State* to) {
+#ifdef OSCLAB_SANDBOX_NO_MATRICES
+  int items = 0;
+  copyPlain(from, idx, to, 0, items);
+#else
+  lua::copyValue(from, idx, to, kMaxCopyDepth, kMaxCopyItems);
+#endif
+}
+
+// True if every number in the value at idx (recursively through plain tables, vectors and
+// matrices) is finite. Raw access only: no metamethod runs.
+bool allFinite(lua_State* L, int idx, int depth) {
+  idx = lua_absindex(L, idx);
+  switch (lua_type(L, idx)) {
+    case LUA_TNUMBER: return lua_isinteger(L, idx) || std::isfinite(lua_tonumber(L, idx));
+    case LUA_TTABLE: {
+      if (depth > kMaxCopyDepth || !lua_checkstack(L, 4)) return true;  // copy refuses it anyway
+      lua_pushnil(L);
+      while (lua_next(L, idx)) {
+        if (!allFinite(L, -2, depth + 1) || !allFinite(L, -1, depth + 1)) {
+          lua_pop(L, 2);
+          return false;
+        }
+        lua_pop(L, 1);
+      }
+      return true;
+    }
+#ifndef OSCLAB_SANDBOX_NO_MATRICES
+    case LUA_TUSERDATA:
+      if (lua::isVector(L, idx)) return lua::checkVector(L, idx).allFinite();
+      if (lua::isMatrix(L, idx)) return lua::checkMatrix(L, idx).allFinite();
+      return true;
+#endif
+    default: return true;
+  }
+}
+
+// Protected in the student's state: [1] = lightuserdata(from), [2] = the result.
+int exportResult(lua_State* S) {
+  auto* from = static_cast<lua_State*>(lua_touserdata(S, 1));
+  if (!allFinite(S, 2, 0)) {
+    markStop(S, Abort::BadResult,
+             "bad result: the solution returned NaN or infinity where a finite number is needed");
+    raiseAbort(S, implOf(S));
+  }
+  copyAcross(S, 2, from);
+  return 0;
+}
+
+// Protected in the lab's state: [1] = lightuserdata(student state), [2..] = the arguments.
+int importArgs(lua_State* from) {
+  auto* S = static_cast<lua_State*>(lua_touserdata(from, 1));
+  const int n = lua_gettop(from);
+  if (!lua_checkstack(S, n + 8)) luaL_error(from, "too many arguments for the solution");
+  for (int i = 2; i <= n; ++i) copyAcross(from, i, S);
+  return 0;
+}
+
+}  // namespace
+
+// ---- StudentState ----------------------------------------------------------------------------
+
+struct StudentState::Impl : Sandbox {};
+
+namespace {
+// RAII for "the host is working in the state": no memory limit for its own small pushes, and
+// the hook ignores it.
+struct HostSection {
+  Impl* I;
+  explicit HostSection(Impl* impl) : I(impl) { I->unlimited = true; }
+  ~HostSection() { I->unlimited = false; }
+};
+
+std::string popMessage(lua_State* L) {
+  std::size_t len = 0;
+  const char* s = lua_tolstring(L, -1, &len);  // the handler made it a string (or LUA_ERRMEM's)
+  std::string msg = s ? std::string(s, len) : std::string("(no message)");
+  lua_pop(L, 1);
+  return msg;
+}
+}  // namespace
+
+StudentState::StudentState(const SandboxLimits& limits) : impl_(std::make_unique<Impl>()) {
+  impl_->limits = limits;
+  impl_->L = lua_newstate(sandboxAlloc, static_cast<Sandbox*>(impl_.get()));
+  if (!impl_->L) throw std::runtime_error("cannot create the student's Lua state");
+  HostSection host(impl_.get());
+  lua_sethook(impl_->L, countHook, LUA_MASKCOUNT, kHookInterval);
+  lua_pushcfunction(impl_->L, setupSandbox);
+  if (lua_pcall(impl_->L, 0, 0, 0) != LUA_OK) {
+    std::string msg = popMessage(impl_->L);
+    lua_close(impl_->L);
+    impl_->L = nullptr;
+    throw std::runtime_error("cannot set up the student's Lua state: " + msg);
+  }
+}
+
+StudentState::~StudentState() {
+  if (impl_ && impl_->L) {
+    impl_->unlimited = true;
+    lua_close(impl_->L);  // no student finalizer can exist: __gc/__close are refused
+  }
+}
+
+lua_State* StudentState::state() { return impl_->L; }
+
+namespace {
+// Starts a limited run of student code: instruction budget, deadline, hooks reset.
+void beginRun(Impl* I, double seconds) {
+  I->seconds = seconds;
+  I->instructions = 0;
+  I->budget = I->limits.callInstructions;
+  I->abort = Abort::None;
+  I->abortText.clear();
+  I->memoryHit = false;
+  I->lastHook = Clock::now();
+  I->deadline = I->lastHook + std::chrono::duration_cast<Clock::duration>(
+                                  std::chrono::duration<double>(seconds));
+  lua_sethook(I->L, countHook, LUA_MASKCOUNT, kHookInterval);
+  I->running = true;
+}
+
+// The StudentError for a failed run (status from lua_pcall, message popped by the caller).
+StudentError classify(Impl* I, int status, const std::string& message) {
+  using K = StudentError::Kind;
+  switch (I->abort) {
+    case Abort::Timeout:
+    case Abort::Instructions: return StudentError(K::Timeout, I->abortText);
+    case Abort::Memory: return StudentError(K::Memory, I->abortText);
+    case Abort::Forbidden: return StudentError(K::Forbidden, I->abortText);
+    case Abort::BadResult: return StudentError(K::BadResult, I->abortText);
+    case Abort::None: break;
+  }
+  if (status == LUA_ERRMEM || I->memoryHit)
+    return StudentError(K::Memory, "memory limit: the solution needs more than " +
+                                       std::to_string(I->limits.memoryBytes >> 20) + " MiB");
+  return StudentError(K::Runtime, message);
+}
+}  // namespace
+
+void StudentState::load(const std::string& path, const std::string& displayName) {
+  using K = StudentError::Kind;
+  Impl* I = impl_.get();
+  lua_State* L = I->L;
+  std::ifstream in(path, std::ios::binary);
+  if (!in) throw StudentError(K::Missing, "cannot read the solution file '" + displayName + "'");
+  std::string source((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+  if (source.size() > kMaxSourceBytes)
+    throw StudentError(K::Forbidden, displayName + " is larger than 1 MiB; solutions are source "
+                                                   "files of a few kilobytes");
+  if (!source.empty() && source[0] == LUA_SIGNATURE[0])
+    throw StudentError(K::Forbidden, displayName + " is a precompiled (binary) chunk; submit the "
+                                                   "Lua source text");
+  I->displayName = displayName;
+  lua_settop(L, 0);
+  {
+    HostSection host(I);
+    lua_pushcfunction(L, hostMessageHandler);
+  }
+  const std::string chunkname = "@" + displayName;
+  int status = luaL_loadbufferx(L, source.data(), source.size(), chunkname.c_str(), "t");
+  if (status != LUA_OK) {
+    std::string msg = popMessage(L);
+    lua_settop(L, 0);
+    throw StudentError(status == LUA_ERRMEM ? K::Memory : K::Syntax, msg);
+  }
+  beginRun(I, I->limits.loadSeconds);
+  status = lua_pcall(L, 0, 1, 1);
+  I->running = false;
+  HostSection host(I);
+  if (status != LUA_OK) {
+    std::string msg = popMessage(L);
+    lua_settop(L, 0);
+    throw classify(I, status, msg);
+  }
+  if (lua_type(L, -1) != LUA_TTABLE) {
+    std::string got = luaL_typename(L, -1);
+    lua_settop(L, 0);
+    throw StudentError(K::Missing, displayName + " must return a table of its functions (for "
+                                                 "example `return { controller = controller }`), "
+                                                 "but it returned " + got);
+  }
+  if (I->solutionRef != LUA_NOREF) luaL_unref(L, LUA_REGISTRYINDEX, I->solutionRef);
+  I->solutionRef = luaL_ref(L, LUA_REGISTRYINDEX);
+  lua_settop(L, 0);
+}
+
+bool StudentState::has(const std::string& function) const {
+  Impl* I = impl_.get();
+  if (I->solutionRef == LUA_NOREF) return false;
+  HostSection host(I);
+  lua_rawgeti(I->L, LUA_REGISTRYINDEX, I->solutionRef);
+  lua_pushlstring(I->L, function.data(), function.size());
+  const bool found = lua_rawget(I->L, -2) == LUA_TFUNCTION;
+  lua_pop(I->L, 2);
+  return found;
+}
+
+std::vector<std::string> StudentState::functions() const {
+  Impl* I = impl_.get();
+  std::vector<std::string> names;
+  if (I->solutionRef == LUA_NOREF) return names;
+  HostSection host(I);
+  lua_State* L = I->L;
+  lua_rawgeti(L, LUA_REGISTRYINDEX, I->solutionRef);
+  lua_pushnil(L);
+  while (lua_next(L, -2)) {
+    if (lua_type(L, -2) == LUA_TSTRING && lua_type(L, -1) == LUA_TFUNCTION) {
+      std::size_t len = 0;
+      const char* s = lua_tolstring(L, -2, &len);
+      names.emplace_back(s, len);
+    }
+    lua_pop(L, 1);
+  }
+  lua_pop(L, 1);
+  std::sort(names.begin(), names.end());
+  return names;
+}
+
+void StudentState::call(lua_State* from, const std::string& function, int nargs) {
+  using K = StudentError::Kind;
+  Impl* I = impl_.get();
+  lua_State* L = I->L;
+  if (!has(function)) {
+    lua_pop(from, nargs);
+    throw StudentError(K::Missing, (I->displayName.empty() ? std::string("the solution")
+                                                           : I->displayName) +
+                                       " does not define the function '" + function + "'");
+  }
+  lua_settop(L, 0);
+  {
+    HostSection host(I);
+    lua_pushcfunction(L, hostMessageHandler);                      // 1
+    lua_rawgeti(L, LUA_REGISTRYINDEX, I->solutionRef);
+    lua_pushlstring(L, function.data(), function.size());
+    lua_rawget(L, -2);
+    lua_remove(L, -2);                                              // 2: the function
+    // Arguments: copied from the lab's state under a pcall there (copy errors raise in `from`).
+    if (!lua_checkstack(from, 3)) {
+      lua_pop(from, nargs);
+      throw std::runtime_error("StudentState::call: the lab's Lua stack is full");
+    }
+    lua_pushcfunction(from, importArgs);
+    lua_insert(from, -(nargs + 1));
+    lua_pushlightuserdata(from, L);
+    lua_insert(from, -(nargs + 1));
+    if (lua_pcall(from, nargs + 1, 0, 0) != LUA_OK) {
+      std::string msg = popMessage(from);
+      lua_settop(L, 0);
+      throw std::invalid_argument("arguments for the solution's '" + function +
+                                  "' cannot be passed: " + msg);
+    }
+  }
+  const int given = lua_gettop(L) - 2;
+  beginRun(I, I->limits.callSeconds);
+  int status = lua_pcall(L, given, 1, 1);
+  I->running = false;
+  HostSection host(I);
+  if (status != LUA_OK) {
+    std::string msg = popMessage(L);
+    lua_settop(L, 0);
+    throw classify(I, status, msg);
+  }
+  // [1] handler, [2] result. Back to the lab: finite numbers and plain values only.
+  const int fromTop = lua_gettop(from);
+  lua_pushcfunction(L, exportResult);
+  lua_pushlightuserdata(L, from);
+  lua_pushvalue(L, 2);
+  status = lua_pcall(L, 2, 0, 0);
+  if (status != LUA_OK) {
+    std::string msg = popMessage(L);
+    lua_settop(L, 0);
+    lua_settop(from, fromTop);
+    if (I->abort == Abort::BadResult) throw StudentError(K::BadResult, I->abortText);
+    throw StudentError(K::BadResult, "bad result from '" + function + "': " + msg);
+  }
+  lua_settop(L, 0);
+}
+
+std::string StudentState::takeOutput() {
+  std::string out;
+  out.swap(impl_->output);
+  impl_->outputTruncated = false;
+  return out;
+}
+
+}  // namespace osclab::grader

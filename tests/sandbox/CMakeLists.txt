@@ -1,0 +1,26 @@
+# The sandbox's own tests: the worker (forked isolation), StudentState, and the attack corpus.
+# The sandbox's two sources are compiled into a library of their own (they are also part of
+# osclab_grader), so these tests do not depend on the rest of the grader; without the Lua
+# bindings (osclab_lua) they are built without vectors and matrices.
+add_library(osclab_sandbox_dev STATIC
+    "${PROJECT_SOURCE_DIR}/grader/student_state.cpp"
+    "${PROJECT_SOURCE_DIR}/grader/worker.cpp")
+target_include_directories(osclab_sandbox_dev PUBLIC "${PROJECT_SOURCE_DIR}")
+target_link_libraries(osclab_sandbox_dev PUBLIC PkgConfig::LUA Eigen3::Eigen PRIVATE osclab_warnings)
+if(TARGET osclab_lua)
+  target_link_libraries(osclab_sandbox_dev PUBLIC osclab_lua)
+else()
+  target_compile_definitions(osclab_sandbox_dev PUBLIC OSCLAB_SANDBOX_NO_MATRICES)
+endif()
+set(sandbox_lib osclab_sandbox_dev)
+
+add_executable(test_sandbox test_worker.cpp test_student_state.cpp test_attacks.cpp)
+target_link_libraries(test_sandbox PRIVATE ${sandbox_lib} osclab_test_main PkgConfig::LUA osclab_warnings)
+target_compile_definitions(test_sandbox PRIVATE
+  OSCLAB_ATTACKS_DIR="${CMAKE_CURRENT_SOURCE_DIR}/attacks"
+  OSCLAB_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
+  OSCLAB_BINARY_DIR="${PROJECT_BINARY_DIR}")
+catch_discover_tests(test_sandbox)
+
+add_executable(bench_sandbox bench_sandbox.cpp)
+target_link_libraries(bench_sandbox PRIVATE ${sandbox_lib} PkgConfig::LUA osclab_warnings)
