@@ -13,6 +13,7 @@ struct Channel {
   std::string name;  // "q", "tau_cmd", "x_d", ...
   std::string unit;  // "rad", "N m", ... (for CSV headers and plot labels)
   int width = 1;
+  std::vector<std::string> units;  // optional per-component units overriding `unit` (Pose x: m, m, m, rad, rad, rad)
   std::vector<double> data;  // row-major: sample k, component i at data[k * width + i]
 };
 
