@@ -1,0 +1,405 @@
+// Running gnuplot: locating it, spawning it without a shell, the timeout, and delivering its
+// output whole or not at all.
+#include "plot/gnuplot.hpp"
+
+#include <fcntl.h>
+#include <poll.h>
+#include <signal.h>
+#include <spawn.h>
+#include <sys/stat.h>
+#include <sys/wait.h>
+#include <unistd.h>
+
+#include <algorithm>
+#include <cctype>
+#include <cerrno>
+#include <charconv>
+#include <chrono>
+#include <cmath>
+#include <cstdlib>
+#include <cstring>
+#include <filesystem>
+#include <fstream>
+#include <map>
+#include <mutex>
+#include <sstream>
+
+extern char** environ;
+
+namespace osclab::plot {
+
+namespace fs = std::filesystem;
+
+std::string gnuplotQuote(const std::string& text) {
+  // Inside single quotes gnuplot does no backslash escapes, no macro (@) and no backquote
+  // substitution; only '' stands for a quote. Control characters would break the script line.
+  std::string out = "'";
+  for (char c : text) {
+    if (c == '\'')
+      out += "''";
+    else if (static_cast<unsigned char>(c) < 0x20 || c == 0x7f)
+      out += ' ';
+    else
+      out += c;
+  }
+  out += "'";
+  return out;
+}
+
+namespace {
+
+bool isExecutableFile(const std::string& path) {
+  struct stat st {};
+  return ::stat(path.c_str(), &st) == 0 && S_ISREG(st.st_mode) && ::access(path.c_str(), X_OK) == 0;
+}
+
+std::string searchPath(const std::string& name) {
+  const char* pathEnv = std::getenv("PATH");
+  std::string paths = pathEnv ? pathEnv : "/usr/bin:/bin";
+  std::stringstream ss(paths);
+  std::string dir;
+  while (std::getline(ss, dir, ':')) {
+    if (dir.empty()) dir = ".";
+    std::string candidate = dir + "/" + name;
+    if (isExecutableFile(candidate)) return candidate;
+  }
+  return "";
+}
+
+double defaultTimeout() {
+  if (const char* env = std::getenv("OSCLAB_GNUPLOT_TIMEOUT")) {
+    char* end = nullptr;
+    double v = std::strtod(env, &end);
+    if (end != env && *end == '\0' && v > 0 && std::isfinite(v)) return v;
+  }
+  return 60.0;
+}
+
+/// Private temporary folder, removed with everything in it when the plot is done.
+class TempDir {
+ public:
+  TempDir() {
+    const char* base = std::getenv("TMPDIR");
+    std::string pattern = std::string(base && *base ? base : "/tmp") + "/osclab-plot-XXXXXX";
+    std::vector<char> buf(pattern.begin(), pattern.end());
+    buf.push_back('\0');
+    if (!::mkdtemp(buf.data()))
+      throw PlotError(cat("cannot create a temporary folder for gnuplot from '", pattern,
+                          "': ", std::strerror(errno)));
+    path_ = buf.data();
+  }
+  ~TempDir() {
+    std::error_code ec;
+    fs::remove_all(path_, ec);
+  }
+  TempDir(const TempDir&) = delete;
+  TempDir& operator=(const TempDir&) = delete;
+  const std::string& path() const { return path_; }
+
+ private:
+  std::string path_;
+};
+
+void writeFile(const std::string& path, const std::string& content) {
+  std::ofstream f(path, std::ios::binary);
+  f << content;
+  f.close();
+  if (!f) throw PlotError(cat("cannot write gnuplot input '", path, "'"));
+}
+
+std::string readFile(const std::string& path) {
+  std::ifstream f(path, std::ios::binary);
+  if (!f) return "";
+  std::ostringstream ss;
+  ss << f.rdbuf();
+  return ss.str();
+}
+
+/// gnuplot's terminals (GPVAL_TERMINALS), asked once per executable.
+std::string terminalsOf(const std::string& gnuplot, double timeout) {
+  static std::mutex mutex;
+  static std::map<std::string, std::string> cache;
+  std::lock_guard<std::mutex> lock(mutex);
+  auto it = cache.find(gnuplot);
+  if (it != cache.end()) return it->second;
+  TempDir dir;
+  std::string script = dir.path() + "/terminals.gp";
+  writeFile(script, "set print '-'\nprint GPVAL_TERMINALS\n");
+  detail::ProcessOutcome out = detail::runProcess(gnuplot, {script}, timeout);
+  if (out.timedOut)
+    throw PlotError(cat("gnuplot (", gnuplot, ") did not answer within ", timeout,
+                        " s when asked for its terminals; killed"));
+  if (out.exitCode != 0)
+    throw PlotError(cat("gnuplot (", gnuplot, ") failed when asked for its terminals (exit code ",
+                        out.exitCode, "): ", out.standardError));
+  std::string terms = " " + out.standardOutput + " ";
+  for (char& c : terms)
+    if (std::isspace(static_cast<unsigned char>(c))) c = ' ';
+  cache[gnuplot] = terms;
+  return terms;
+}
+
+bool hasTerminal(const std::string& terminals, const std::string& name) {
+  return terminals.find(" " + name + " ") != std::string::npos;
+}
+
+std::string trimmed(std::string s) {
+  while (!s.empty() && std::isspace(static_cast<unsigned char>(s.back()))) s.pop_back();
+  return s;
+}
+
+}  // namespace
+
+std::string findGnuplot(const GnuplotSettings& settings, std::string* whyNot) {
+  std::string wanted = settings.executable;
+  std::string source = "executable";
+  if (wanted.empty()) {
+    if (const char* env = std::getenv("OSCLAB_GNUPLOT"); env && *env) {
+      wanted = env;
+      source = "OSCLAB_GNUPLOT";
+    }
+  }
+  const std::string kSkipped = "skipped: gnuplot not found (install gnuplot-nox)";
+  if (wanted.empty()) {
+    std::string found = searchPath("gnuplot");
+    if (found.empty() && whyNot) *whyNot = kSkipped + ": no 'gnuplot' on PATH";
+    return found;
+  }
+  std::string found = wanted.find('/') != std::string::npos
+                          ? (isExecutableFile(wanted) ? wanted : "")
+                          : searchPath(wanted);
+  if (found.empty() && whyNot)
+    *whyNot = cat(kSkipped, ": ", source, " = '", wanted, "' is not an executable file",
+                  wanted.find('/') != std::string::npos ? "" : " on PATH");
+  return found;
+}
+
+namespace detail {
+
+std::string dataRef(int k) { return cat("@@DATA", k, "@@"); }
+
+std::string extensionOf(const std::string& path) {
+  std::string ext = fs::path(path).extension().string();
+  for (char& c : ext) c = static_cast<char>(std::tolower(static_cast<unsigned char>(c)));
+  return ext;
+}
+
+std::string number(double v) {
+  if (!std::isfinite(v)) return "NaN";
+  char buf[64];
+  auto res = std::to_chars(buf, buf + sizeof buf, v);
+  return std::string(buf, res.ptr);
+}
+
+ProcessOutcome runProcess(const std::string& executable, const std::vector<std::string>& arguments,
+                          double timeoutSeconds) {
+  int outPipe[2], errPipe[2];
+  if (::pipe2(outPipe, O_CLOEXEC) != 0) throw PlotError(cat("pipe: ", std::strerror(errno)));
+  if (::pipe2(errPipe, O_CLOEXEC) != 0) {
+    ::close(outPipe[0]);
+    ::close(outPipe[1]);
+    throw PlotError(cat("pipe: ", std::strerror(errno)));
+  }
+
+  posix_spawn_file_actions_t actions;
+  posix_spawn_file_actions_init(&actions);
+  posix_spawn_file_actions_addopen(&actions, 0, "/dev/null", O_RDONLY, 0);
+  posix_spawn_file_actions_adddup2(&actions, outPipe[1], 1);
+  posix_spawn_file_actions_adddup2(&actions, errPipe[1], 2);
+  posix_spawnattr_t attr;
+  posix_spawnattr_init(&attr);
+  // Its own process group, so that a hanging gnuplot and anything it started die together.
+  posix_spawnattr_setpgroup(&attr, 0);
+  posix_spawnattr_setflags(&attr, POSIX_SPAWN_SETPGROUP);
+
+  std::vector<std::string> argvStrings;
+  argvStrings.push_back(executable);
+  argvStrings.insert(argvStrings.end(), arguments.begin(), arguments.end());
+  std::vector<char*> argv;
+  for (auto& s : argvStrings) argv.push_back(s.data());
+  argv.push_back(nullptr);
+
+  pid_t pid = 0;
+  int rc = ::posix_spawn(&pid, executable.c_str(), &actions, &attr, argv.data(), environ);
+  posix_spawn_file_actions_destroy(&actions);
+  posix_spawnattr_destroy(&attr);
+  ::close(outPipe[1]);
+  ::close(errPipe[1]);
+  if (rc != 0) {
+    ::close(outPipe[0]);
+    ::close(errPipe[0]);
+    throw PlotError(cat("cannot start gnuplot '", executable, "': ", std::strerror(rc)));
+  }
+
+  ProcessOutcome outcome;
+  using Clock = std::chrono::steady_clock;
+  const auto deadline = Clock::now() + std::chrono::duration_cast<Clock::duration>(
+                                           std::chrono::duration<double>(timeoutSeconds));
+  struct pollfd fds[2] = {{outPipe[0], POLLIN, 0}, {errPipe[0], POLLIN, 0}};
+  std::string* sinks[2] = {&outcome.standardOutput, &outcome.standardError};
+  int open = 2;
+  bool exited = false;
+  int status = 0;
+  char buf[4096];
+  while (true) {
+    auto remaining = std::chrono::duration_cast<std::chrono::milliseconds>(deadline - Clock::now());
+    if (remaining.count() <= 0) {
+      outcome.timedOut = true;
+      break;
+    }
+    if (open > 0) {
+      int n = ::poll(fds, 2, static_cast<int>(std::min<long long>(remaining.count(), 200)));
+      if (n < 0 && errno != EINTR) break;
+      for (int i = 0; i < 2; ++i) {
+        if (fds[i].fd < 0 || !(fds[i].revents & (POLLIN | POLLHUP | POLLERR))) continue;
+        ssize_t got = ::read(fds[i].fd, buf, sizeof buf);
+        if (got > 0) {
+          sinks[i]->append(buf, static_cast<size_t>(got));
+        } else if (got == 0 || errno != EINTR) {
+          ::close(fds[i].fd);
+          fds[i].fd = -1;
+          --open;
+        }
+      }
+    }
+    pid_t w = ::waitpid(pid, &status, WNOHANG);
+    if (w == pid) {
+      exited = true;
+      if (open == 0) break;
+      // Exited: drain what is left in the pipes without waiting for grandchildren holding them.
+      for (int i = 0; i < 2; ++i) {
+        if (fds[i].fd < 0) continue;
+        ::fcntl(fds[i].fd, F_SETFL, O_NONBLOCK);
+        ssize_t got;
+        while ((got = ::read(fds[i].fd, buf, sizeof buf)) > 0)
+          sinks[i]->append(buf, static_cast<size_t>(got));
+        ::close(fds[i].fd);
+        fds[i].fd = -1;
+      }
+      break;
+    }
+    if (open == 0) ::usleep(10000);  // pipes closed, process not yet reaped
+  }
+  for (auto& f : fds)
+    if (f.fd >= 0) ::close(f.fd);
+  if (!exited) {
+    ::kill(-pid, SIGKILL);
+    ::kill(pid, SIGKILL);
+    ::waitpid(pid, &status, 0);
+    outcome.exitCode = -1;
+    return outcome;
+  }
+  outcome.exitCode = WIFEXITED(status) ? WEXITSTATUS(status) : -1;
+  return outcome;
+}
+
+PlotResult render(const Job& job, const Output& output, const GnuplotSettings& settings) {
+  // Check what was asked for before looking for gnuplot: bad input is an error either way.
+  std::string ext;
+  if (!output.terminal) {
+    if (output.file.empty()) throw PlotError("plot output: no file name given");
+    ext = extensionOf(output.file);
+    if (job.animation) {
+      if (ext != ".gif")
+        throw PlotError(cat("animation file '", output.file, "': unsupported extension '", ext,
+                            "' (expected .gif)"));
+    } else if (ext != ".png" && ext != ".svg" && ext != ".pdf") {
+      throw PlotError(cat("plot file '", output.file, "': unsupported extension '", ext,
+                          "' (expected .png, .svg or .pdf)"));
+    }
+    if (fs::is_directory(output.file))
+      throw PlotError(cat("plot file '", output.file, "' is a folder"));
+  } else if (job.animation) {
+    throw PlotError("an animation cannot go to the terminal (give a .gif file)");
+  }
+  if (output.width < 0 || output.height < 0)
+    throw PlotError(cat("plot size must be positive, got ", output.width, " x ", output.height));
+
+  PlotResult result;
+  std::string whyNot;
+  std::string gnuplot = findGnuplot(settings, &whyNot);
+  if (gnuplot.empty()) {
+    result.status = PlotResult::Status::Skipped;
+    result.reason = whyNot;
+    return result;
+  }
+  const double timeout = settings.timeoutSeconds > 0 ? settings.timeoutSeconds : defaultTimeout();
+
+  TempDir dir;
+  const std::string rendered = dir.path() + "/plot" + (output.terminal ? std::string(".txt") : ext);
+  std::ostringstream script;
+  script << "set encoding utf8\n";
+  const int w = output.width > 0 ? output.width : (output.terminal ? job.defaultColumns : job.defaultWidth);
+  const int h = output.height > 0 ? output.height : (output.terminal ? job.defaultLines : job.defaultHeight);
+  if (output.terminal) {
+    script << "set terminal dumb size " << w << "," << h << " nofeed noenhanced mono\n";
+  } else if (ext == ".png") {
+    if (hasTerminal(terminalsOf(gnuplot, timeout), "pngcairo"))
+      script << "set terminal pngcairo size " << w << "," << h
+             << " noenhanced font 'Sans,10' background rgb 'white'\n";
+    else
+      script << "set terminal png size " << w << "," << h << " noenhanced background rgb 'white'\n";
+  } else if (ext == ".svg") {
+    script << "set terminal svg size " << w << "," << h
+           << " noenhanced font 'Sans,11' background rgb 'white'\n";
+  } else if (ext == ".pdf") {
+    if (!hasTerminal(terminalsOf(gnuplot, timeout), "pdfcairo"))
+      throw PlotError(cat("plot file '", output.file, "': this gnuplot (", gnuplot,
+                          ") has no pdfcairo terminal, which .pdf needs (use .png or .svg)"));
+    script << "set terminal pdfcairo size " << w / 100.0 << "in," << h / 100.0
+           << "in noenhanced font 'Sans,8'\n";
+  } else if (ext == ".gif") {
+    if (!hasTerminal(terminalsOf(gnuplot, timeout), "gif"))
+      throw PlotError(cat("animation file '", output.file, "': this gnuplot (", gnuplot,
+                          ") has no gif terminal"));
+    script << "set terminal gif animate delay " << job.gifDelay << " loop 0 optimize size " << w
+           << "," << h << " noenhanced background rgb 'white'\n";
+  }
+  script << "set output " << gnuplotQuote(rendered) << "\n";
+
+  std::string body = job.body;
+  for (size_t k = 0; k < job.dataFiles.size(); ++k) {
+    std::string file = cat(dir.path(), "/data", k, ".dat");
+    writeFile(file, job.dataFiles[k]);
+    const std::string ref = dataRef(static_cast<int>(k));
+    const std::string quoted = gnuplotQuote(file);
+    for (size_t pos = body.find(ref); pos != std::string::npos; pos = body.find(ref, pos + quoted.size()))
+      body.replace(pos, ref.size(), quoted);
+  }
+  script << body << "\nunset output\n";
+  const std::string scriptFile = dir.path() + "/plot.gp";
+  writeFile(scriptFile, script.str());
+
+  ProcessOutcome run = runProcess(gnuplot, {scriptFile}, timeout);
+  const std::string what = output.terminal ? std::string("terminal plot") : "plot '" + output.file + "'";
+  if (run.timedOut)
+    throw PlotError(cat(what, ": gnuplot (", gnuplot, ") still running after ", timeout,
+                        " s; killed (timeout: OSCLAB_GNUPLOT_TIMEOUT)"));
+  if (run.exitCode != 0)
+    throw PlotError(cat(what, ": gnuplot (", gnuplot, ") failed with exit code ", run.exitCode,
+                        ": ", trimmed(run.standardError)));
+  std::string content = readFile(rendered);
+  if (content.empty())
+    throw PlotError(cat(what, ": gnuplot (", gnuplot, ") wrote nothing: ", trimmed(run.standardError)));
+
+  if (output.terminal) {
+    content.erase(std::remove(content.begin(), content.end(), '\f'), content.end());  // page feeds
+    result.text = content;
+    return result;
+  }
+  fs::path destination(output.file);
+  std::error_code ec;
+  if (destination.has_parent_path()) fs::create_directories(destination.parent_path(), ec);
+  if (ec)
+    throw PlotError(cat("plot file '", output.file, "': cannot create its folder: ", ec.message()));
+  try {
+    writeFileAtomically(output.file, content);
+  } catch (const std::exception& e) {
+    throw PlotError(cat("plot file '", output.file, "': ", e.what()));
+  }
+  result.path = output.file;
+  return result;
+}
+
+}  // namespace detail
+}  // namespace osclab::plot

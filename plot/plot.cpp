@@ -1,0 +1,479 @@
+// The plots: gnuplot scripts and data files built from recordings and arm snapshots.
+#include <algorithm>
+#include <cmath>
+#include <cstdio>
+#include <limits>
+#include <sstream>
+
+#include "plot/gnuplot.hpp"
+#include "plot/plot.hpp"
+
+namespace osclab::plot {
+
+using detail::dataRef;
+using detail::number;
+
+namespace {
+
+// Okabe-Ito: distinguishable with the common colour-vision deficiencies, and in print.
+const char* const kPalette[] = {"#0072B2", "#D55E00", "#009E73", "#CC79A7",
+                                "#E69F00", "#56B4E9", "#000000", "#999933"};
+constexpr int kPaletteSize = sizeof kPalette / sizeof kPalette[0];
+// gnuplot dash patterns: solid, dashed, dotted, dash-dot, ...
+const char* const kDashes[] = {"solid", "(10,6)", "(3,5)", "(12,5,3,5)", "(20,8)", "(6,3,2,3,2,3)"};
+constexpr int kDashCount = sizeof kDashes / sizeof kDashes[0];
+
+unsigned hexColour(const char* hex) { return static_cast<unsigned>(std::strtoul(hex + 1, nullptr, 16)); }
+
+/// `colour` mixed with white: strength 1 is the colour itself, 0 is white.
+unsigned faded(unsigned colour, double strength) {
+  unsigned out = 0;
+  for (int shift = 16; shift >= 0; shift -= 8) {
+    double c = (colour >> shift) & 0xff;
+    double mixed = 255.0 + (c - 255.0) * strength;
+    out |= static_cast<unsigned>(std::lround(std::clamp(mixed, 0.0, 255.0))) << shift;
+  }
+  return out;
+}
+
+std::string colourLiteral(unsigned rgb) {
+  char buf[16];
+  std::snprintf(buf, sizeof buf, "'#%06X'", rgb & 0xffffff);
+  return buf;
+}
+
+std::string join(const std::vector<std::string>& items, const std::string& sep) {
+  std::string out;
+  for (size_t i = 0; i < items.size(); ++i) out += (i ? sep : "") + items[i];
+  return out;
+}
+
+int rowsOf(const Channel& c) { return c.width > 0 ? static_cast<int>(c.data.size()) / c.width : 0; }
+
+const Channel& requireChannel(const Run& run, const std::string& name, const std::string& what) {
+  for (const Channel& c : run.recording->channels())
+    if (c.name == name) return c;
+  std::vector<std::string> names;
+  for (const Channel& c : run.recording->channels()) names.push_back(c.name);
+  throw PlotError(cat(what, ": run '", run.label, "' has no channel '", name, "' (it has: ",
+                      names.empty() ? std::string("none") : join(names, ", "), ")"));
+}
+
+void requireRuns(const std::vector<const Run*>& runs, const std::string& what) {
+  if (runs.empty()) throw PlotError(cat(what, ": no runs given"));
+  for (const Run* r : runs)
+    if (!r->recording) throw PlotError(cat(what, ": run '", r->label, "' has no recording"));
+}
+
+int requireRows(const Run& run, const std::string& what) {
+  int rows = run.recording->channels().empty() ? 0 : rowsOf(run.recording->channels().front());
+  if (rows <= 0) throw PlotError(cat(what, ": run '", run.label, "' recorded no samples"));
+  return rows;
+}
+
+std::string axisLabel(const std::string& name, const std::string& unit) {
+  return unit.empty() ? name : name + " [" + unit + "]";
+}
+
+/// Curve style k as a gnuplot linetype definition.
+std::string lineType(int k, unsigned colour, const char* dash, double width) {
+  return cat("set linetype ", k, " lc rgb ", colourLiteral(colour), " lw ", width, " dt ", dash,
+             "\n");
+}
+
+/// Validates arm snapshots against the recording and returns how many there are.
+void checkSnapshots(const ArmSnapshots& arm, int rows, const std::string& what, const std::string& label) {
+  if (arm.rows.size() != arm.joints.size())
+    throw PlotError(cat(what, ": run '", label, "': ", arm.rows.size(), " snapshot rows but ",
+                        arm.joints.size(), " joint lists"));
+  for (size_t k = 0; k < arm.rows.size(); ++k) {
+    if (arm.rows[k] < 0 || arm.rows[k] >= rows)
+      throw PlotError(cat(what, ": run '", label, "': snapshot row ", arm.rows[k],
+                          " outside the recording's rows 0..", rows - 1));
+    if (arm.joints[k].size() < 2)
+      throw PlotError(cat(what, ": run '", label, "': snapshot ", k + 1, " has ",
+                          arm.joints[k].size(), " points (expected the base, the joints and the tip)"));
+  }
+}
+
+/// Bounding box that grows to include points; for fixed, equally scaled axes.
+struct Box {
+  double xmin = std::numeric_limits<double>::infinity(), xmax = -xmin, ymin = xmin, ymax = -xmin;
+  void add(double x, double y) {
+    if (!std::isfinite(x) || !std::isfinite(y)) return;
+    xmin = std::min(xmin, x);
+    xmax = std::max(xmax, x);
+    ymin = std::min(ymin, y);
+    ymax = std::max(ymax, y);
+  }
+  bool empty() const { return !(xmin <= xmax); }
+  /// gnuplot ranges with a margin, at least `minSpan` wide so a still arm does not fill the plot.
+  std::string ranges(double minSpan) const {
+    double cx = empty() ? 0 : (xmin + xmax) / 2, cy = empty() ? 0 : (ymin + ymax) / 2;
+    double hx = empty() ? 1 : std::max((xmax - xmin) / 2, minSpan / 2);
+    double hy = empty() ? 1 : std::max((ymax - ymin) / 2, minSpan / 2);
+    // Not too narrow a picture: each side at least 60% of the other (scales stay equal).
+    hx = std::max(hx, 0.6 * hy);
+    hy = std::max(hy, 0.6 * hx);
+    double m = 0.08 * std::max(hx, hy);
+    return cat("set xrange [", number(cx - hx - m), ":", number(cx + hx + m), "]\nset yrange [",
+               number(cy - hy - m), ":", number(cy + hy + m), "]\n");
+  }
+};
+
+double timeAt(const Run& run, int row) {
+  for (const Channel& c : run.recording->channels())
+    if (c.name == "t" && c.width == 1 && row < rowsOf(c)) return c.data[row];
+  return std::numeric_limits<double>::quiet_NaN();
+}
+
+std::string seconds(double t) {
+  char buf[32];
+  std::snprintf(buf, sizeof buf, "%.3g", t);
+  return buf;
+}
+
+/// Path data (components 1, 2 of a channel) as "x y" lines.
+std::string pathData(const Channel& c) {
+  std::ostringstream os;
+  const int rows = rowsOf(c);
+  for (int k = 0; k < rows; ++k)
+    os << number(c.data[k * c.width]) << ' ' << number(c.data[k * c.width + 1]) << '\n';
+  return os.str();
+}
+
+std::string targetData(const std::vector<Vec3>& targets) {
+  std::ostringstream os;
+  for (const Vec3& p : targets) os << number(p.x()) << ' ' << number(p.y()) << '\n';
+  return os.str();
+}
+
+}  // namespace
+
+std::vector<int> snapshotRows(int rows, int count) {
+  std::vector<int> out;
+  if (rows <= 0 || count <= 0) return out;
+  if (count == 1 || rows == 1) return {rows - 1};
+  count = std::min(count, rows);
+  for (int k = 0; k < count; ++k) {
+    int r = static_cast<int>(std::lround(static_cast<double>(k) * (rows - 1) / (count - 1)));
+    if (out.empty() || r != out.back()) out.push_back(r);
+  }
+  return out;
+}
+
+// ---- Time series -------------------------------------------------------------------------------
+
+PlotResult plotTimeSeries(const TimeSeriesSpec& spec, const Output& output,
+                          const GnuplotSettings& settings) {
+  const std::string what = "time-series plot";
+  std::vector<const Run*> runs;
+  for (const Run& r : spec.runs) runs.push_back(&r);
+  requireRuns(runs, what);
+  if (spec.channels.empty()) throw PlotError(cat(what, ": no channels given"));
+  for (int c : spec.components)
+    if (c < 1) throw PlotError(cat(what, ": components are 1-based, got ", c));
+
+  // Channel shapes from the first run; every run must agree.
+  struct Group {
+    std::string unit;
+    std::vector<int> channels;  // indices into spec.channels
+    int width = 0;
+  };
+  std::vector<Group> groups;
+  std::vector<int> widths;
+  for (size_t ci = 0; ci < spec.channels.size(); ++ci) {
+    const Channel& c = requireChannel(*runs[0], spec.channels[ci], what);
+    widths.push_back(c.width);
+    auto g = std::find_if(groups.begin(), groups.end(), [&](const Group& g) { return g.unit == c.unit; });
+    if (g == groups.end()) {
+      groups.push_back({c.unit, {}, 0});
+      g = groups.end() - 1;
+    }
+    g->channels.push_back(static_cast<int>(ci));
+    g->width = std::max(g->width, c.width);
+  }
+  for (const Run* r : runs) {
+    const Channel& x = requireChannel(*r, spec.x, what);
+    if (x.width != 1)
+      throw PlotError(cat(what, ": abscissa channel '", spec.x, "' has ", x.width,
+                          " components (expected 1)"));
+    requireRows(*r, what);
+    for (size_t ci = 0; ci < spec.channels.size(); ++ci) {
+      const Channel& c = requireChannel(*r, spec.channels[ci], what);
+      if (c.width != widths[ci])
+        throw PlotError(cat(what, ": channel '", c.name, "' has ", c.width, " components in run '",
+                            r->label, "' but ", widths[ci], " in run '", runs[0]->label, "'"));
+    }
+  }
+  int maxWidth = *std::max_element(widths.begin(), widths.end());
+  for (int c : spec.components)
+    if (c > maxWidth)
+      throw PlotError(cat(what, ": component ", c, " asked for, but the widest channel has ",
+                          maxWidth));
+
+  detail::Job job;
+  // One data file per run: x, then every component of every channel.
+  std::vector<int> firstColumn(spec.channels.size());
+  for (size_t ci = 0, col = 2; ci < spec.channels.size(); col += widths[ci], ++ci)
+    firstColumn[ci] = static_cast<int>(col);
+  for (const Run* r : runs) {
+    const Channel& x = requireChannel(*r, spec.x, what);
+    std::vector<const Channel*> cs;
+    for (const auto& name : spec.channels) cs.push_back(&requireChannel(*r, name, what));
+    std::ostringstream os;
+    const int rows = rowsOf(x);
+    for (int k = 0; k < rows; ++k) {
+      os << number(x.data[k]);
+      for (const Channel* c : cs)
+        for (int i = 0; i < c->width; ++i)
+          os << ' ' << (k < rowsOf(*c) ? number(c->data[k * c->width + i]) : "NaN");
+      os << '\n';
+    }
+    job.dataFiles.push_back(os.str());
+  }
+
+  // Curve styles: colour per run (or per channel for one run), dash per channel.
+  const bool manyRuns = runs.size() > 1;
+  std::ostringstream body;
+  body << "set grid lc rgb '#d0d0d0'\nset border lc rgb '#404040'\n";
+  auto styleIndex = [&](size_t run, size_t ci) {
+    return static_cast<int>(run * spec.channels.size() + ci + 1);
+  };
+  for (size_t r = 0; r < runs.size(); ++r)
+    for (size_t ci = 0; ci < spec.channels.size(); ++ci) {
+      const std::string& name = spec.channels[ci];
+      bool desired = name.size() > 2 && name.compare(name.size() - 2, 2, "_d") == 0;
+      int colour = static_cast<int>(manyRuns ? r : ci) % kPaletteSize;
+      const char* dash = manyRuns ? kDashes[ci % kDashCount] : (desired ? kDashes[1] : kDashes[0]);
+      body << lineType(styleIndex(r, ci), hexColour(kPalette[colour]), dash, 2);
+    }
+
+  struct Panel {
+    const Group* group;
+    int component;  // 1-based
+  };
+  std::vector<Panel> panels;
+  for (const Group& g : groups) {
+    if (spec.components.empty()) {
+      for (int i = 1; i <= g.width; ++i) panels.push_back({&g, i});
+    } else {
+      for (int i : spec.components)
+        if (i <= g.width) panels.push_back({&g, i});
+    }
+  }
+  const int n = static_cast<int>(panels.size());
+  job.defaultHeight = std::max(400, 60 + 260 * n);
+  job.defaultLines = std::max(24, 4 + 16 * n);
+
+  const std::string xLabel = axisLabel(spec.x, requireChannel(*runs[0], spec.x, what).unit);
+  if (n > 1) {
+    body << "set multiplot layout " << n << ",1";
+    if (!spec.title.empty()) body << " title " << gnuplotQuote(spec.title);
+    body << "\n";
+    // Same left/right margins in every panel so the time axes line up.
+    body << "set lmargin 12\nset rmargin 4\n";
+  } else if (!spec.title.empty()) {
+    body << "set title " << gnuplotQuote(spec.title) << "\n";
+  }
+  for (int p = 0; p < n; ++p) {
+    const Panel& panel = panels[p];
+    std::vector<std::string> names;
+    for (int ci : panel.group->channels)
+      if (widths[ci] >= panel.component) names.push_back(spec.channels[ci]);
+    std::string compSuffix = panel.group->width > 1 ? cat("[", panel.component, "]") : "";
+    std::string yName = join(names, ", ") + compSuffix;
+    body << "set ylabel " << gnuplotQuote(axisLabel(yName, panel.group->unit)) << "\n";
+    body << "set xlabel " << gnuplotQuote(p == n - 1 ? xLabel : "") << "\n";
+    body << "set key top right box opaque samplen 3 spacing 1.1\n";
+    std::vector<std::string> curves;
+    for (size_t r = 0; r < runs.size(); ++r)
+      for (int ci : panel.group->channels) {
+        if (widths[ci] < panel.component) continue;
+        const std::string& name = spec.channels[ci];
+        std::string title = !manyRuns ? name + compSuffix
+                            : spec.channels.size() == 1 ? runs[r]->label
+                                                        : runs[r]->label + ": " + name + compSuffix;
+        curves.push_back(cat(dataRef(static_cast<int>(r)), " using 1:", firstColumn[ci] + panel.component - 1,
+                             " with lines lt ", styleIndex(r, ci), " title ", gnuplotQuote(title)));
+      }
+    body << "plot " << join(curves, ", \\\n     ") << "\n";
+  }
+  if (n > 1) body << "unset multiplot\n";
+  job.body = body.str();
+  return detail::render(job, output, settings);
+}
+
+// ---- XY: the stroboscope picture ---------------------------------------------------------------
+
+PlotResult plotXY(const XYSpec& spec, const Output& output, const GnuplotSettings& settings) {
+  const std::string what = "XY plot";
+  std::vector<const Run*> runs;
+  for (const XYRun& r : spec.runs) runs.push_back(&r.run);
+  requireRuns(runs, what);
+
+  detail::Job job;
+  job.defaultWidth = 800;
+  job.defaultHeight = 800;
+  job.defaultColumns = 80;
+  job.defaultLines = 40;
+  Box box;
+  std::ostringstream body;
+  std::vector<std::string> curves;
+  int nextStyle = 1;
+  body << "set grid lc rgb '#d0d0d0'\nset border lc rgb '#404040'\n";
+  body << "set size ratio -1\n";  // equal scaling: a circle looks like a circle
+
+  auto addData = [&](std::string content) {
+    job.dataFiles.push_back(std::move(content));
+    return static_cast<int>(job.dataFiles.size()) - 1;
+  };
+
+  std::string xUnit, yUnit;
+  for (size_t ri = 0; ri < spec.runs.size(); ++ri) {
+    const XYRun& xy = spec.runs[ri];
+    const Run& run = xy.run;
+    const int rows = requireRows(run, what);
+    const Channel& path = requireChannel(run, spec.path, what);
+    if (path.width < 2)
+      throw PlotError(cat(what, ": channel '", spec.path, "' of run '", run.label, "' has ",
+                          path.width, " component(s); the XY path needs at least 2 (x, y)"));
+    checkSnapshots(xy.arm, rows, what, run.label);
+    if (xUnit.empty()) xUnit = yUnit = path.unit;
+    const unsigned colour = hexColour(kPalette[ri % kPaletteSize]);
+    const bool manyRuns = spec.runs.size() > 1;
+
+    // The arm at its snapshots: one block per snapshot, colour fading in with time.
+    if (!xy.arm.rows.empty()) {
+      std::ostringstream arm;
+      const size_t ns = xy.arm.rows.size();
+      for (size_t k = 0; k < ns; ++k) {
+        double strength = ns == 1 ? 1.0 : 0.25 + 0.75 * static_cast<double>(k) / (ns - 1);
+        unsigned c = faded(manyRuns ? colour : 0x303030, strength);
+        for (const Vec3& p : xy.arm.joints[k]) {
+          arm << number(p.x()) << ' ' << number(p.y()) << ' ' << c << '\n';
+          box.add(p.x(), p.y());
+        }
+        arm << "\n";  // a blank line breaks the polyline between snapshots
+      }
+      int d = addData(arm.str());
+      double t0 = timeAt(run, xy.arm.rows.front()), t1 = timeAt(run, xy.arm.rows.back());
+      std::string title = cat(manyRuns ? run.label + ": " : std::string(), "arm at ", ns,
+                              " snapshots, light to dark");
+      if (std::isfinite(t0) && std::isfinite(t1))
+        title += cat(" (t = ", seconds(t0), " to ", seconds(t1), " s)");
+      body << lineType(nextStyle, colour, kDashes[0], 2);  // solid; the colour comes from column 3
+      curves.push_back(cat(dataRef(d), " using 1:2:3 with linespoints lt ", nextStyle++,
+                           " lc rgb variable pt 6 ps 1.3 title ", gnuplotQuote(title)));
+      // The base, once.
+      const Vec3& base = xy.arm.joints.front().front();
+      int b = addData(cat(number(base.x()), ' ', number(base.y()), '\n'));
+      curves.push_back(cat(dataRef(b), " using 1:2 with points pt 5 ps 1.6 lc rgb '#000000' notitle"));
+    }
+
+    // The desired path, dashed, where there is one.
+    if (!spec.desired.empty()) {
+      for (const Channel& c : run.recording->channels())
+        if (c.name == spec.desired && c.width >= 2) {
+          int d = addData(pathData(c));
+          body << lineType(nextStyle, faded(colour, 0.6), kDashes[1], 1.5);
+          curves.push_back(cat(dataRef(d), " using 1:2 with lines lt ", nextStyle++, " title ",
+                               gnuplotQuote(manyRuns ? run.label + ": desired path (" + c.name + ")"
+                                                     : "desired path (" + c.name + ")")));
+          for (int k = 0; k < rowsOf(c); ++k) box.add(c.data[k * c.width], c.data[k * c.width + 1]);
+        }
+    }
+
+    // The tip's path, on top.
+    int d = addData(pathData(path));
+    for (int k = 0; k < rowsOf(path); ++k) box.add(path.data[k * path.width], path.data[k * path.width + 1]);
+    body << lineType(nextStyle, colour, kDashes[0], 2.5);
+    curves.push_back(cat(dataRef(d), " using 1:2 with lines lt ", nextStyle++, " title ",
+                         gnuplotQuote(manyRuns ? run.label : "tip path (" + spec.path + ")")));
+  }
+  if (!spec.targets.empty()) {
+    int d = addData(targetData(spec.targets));
+    for (const Vec3& p : spec.targets) box.add(p.x(), p.y());
+    curves.push_back(cat(dataRef(d), " using 1:2 with points pt 2 ps 2.5 lw 3 lc rgb '#C00000' title ",
+                         gnuplotQuote(spec.targets.size() == 1 ? "target" : "targets")));
+  }
+  body << box.ranges(0.2);
+  if (!spec.title.empty()) body << "set title " << gnuplotQuote(spec.title) << "\n";
+  body << "set xlabel " << gnuplotQuote(axisLabel("x", xUnit)) << "\n";
+  body << "set ylabel " << gnuplotQuote(axisLabel("y", yUnit)) << "\n";
+  body << "set key below left Left reverse samplen 3 spacing 1.1 maxrows 6\n";
+  body << "plot " << join(curves, ", \\\n     ") << "\n";
+  job.body = body.str();
+  return detail::render(job, output, settings);
+}
+
+// ---- Animated GIF of the arm -------------------------------------------------------------------
+
+PlotResult animateArm(const AnimationSpec& spec, const Output& output, const GnuplotSettings& settings) {
+  const std::string what = "arm animation";
+  std::vector<const Run*> runs{&spec.run};
+  requireRuns(runs, what);
+  const Run& run = spec.run;
+  const int rows = requireRows(run, what);
+  const Channel& path = requireChannel(run, spec.path, what);
+  if (path.width < 2)
+    throw PlotError(cat(what, ": channel '", spec.path, "' of run '", run.label, "' has ", path.width,
+                        " component(s); the tip's trail needs at least 2 (x, y)"));
+  checkSnapshots(spec.frames, rows, what, run.label);
+  const int frames = static_cast<int>(spec.frames.rows.size());
+  if (frames < 1) throw PlotError(cat(what, ": no frames given"));
+  if (frames > kMaxAnimationFrames)
+    throw PlotError(cat(what, ": ", frames, " frames asked for; at most ", kMaxAnimationFrames));
+
+  detail::Job job;
+  job.animation = true;
+  job.defaultWidth = 600;
+  job.defaultHeight = 600;
+  Box box;
+  // data 0: the whole tip path (the trail shows its first rows); data 1: one block per frame.
+  job.dataFiles.push_back(pathData(path));
+  for (int k = 0; k < rowsOf(path); ++k) box.add(path.data[k * path.width], path.data[k * path.width + 1]);
+  std::ostringstream arm;
+  for (int k = 0; k < frames; ++k) {
+    for (const Vec3& p : spec.frames.joints[k]) {
+      arm << number(p.x()) << ' ' << number(p.y()) << '\n';
+      box.add(p.x(), p.y());
+    }
+    arm << "\n\n";  // two blank lines: a new gnuplot data set, selected with `index`
+  }
+  job.dataFiles.push_back(arm.str());
+  if (!spec.targets.empty()) {
+    job.dataFiles.push_back(targetData(spec.targets));
+    for (const Vec3& p : spec.targets) box.add(p.x(), p.y());
+  }
+
+  // Frame delay from the recorded time between frames: plays at about real speed.
+  double t0 = timeAt(run, spec.frames.rows.front()), t1 = timeAt(run, spec.frames.rows.back());
+  if (frames > 1 && std::isfinite(t0) && std::isfinite(t1) && t1 > t0)
+    job.gifDelay = static_cast<int>(std::clamp(std::lround(100.0 * (t1 - t0) / (frames - 1)), 2L, 100L));
+
+  std::ostringstream body;
+  body << "set grid lc rgb '#d0d0d0'\nset border lc rgb '#404040'\nset size ratio -1\n";
+  body << box.ranges(0.2);
+  body << "set xlabel " << gnuplotQuote(axisLabel("x", path.unit)) << "\n";
+  body << "set ylabel " << gnuplotQuote(axisLabel("y", path.unit)) << "\n";
+  body << "set key below left Left reverse vertical samplen 3 maxrows 3\n";
+  body << lineType(1, hexColour(kPalette[0]), kDashes[0], 2);     // trail
+  body << lineType(2, 0x303030, kDashes[0], 3);                   // arm
+  const std::string prefix = spec.title.empty() ? run.label : spec.title;
+  for (int k = 0; k < frames; ++k) {
+    const int row = spec.frames.rows[k];
+    double t = timeAt(run, row);
+    body << "set title " << gnuplotQuote(cat(prefix, "   t = ", std::isfinite(t) ? seconds(t) : "?", " s"))
+         << "\n";
+    body << "plot " << dataRef(0) << " every ::0::" << row << " using 1:2 with lines lt 1 title 'tip path', \\\n"
+         << "     " << dataRef(1) << " index " << k << " using 1:2 with linespoints lt 2 pt 7 ps 1.5 title 'arm'";
+    if (!spec.targets.empty())
+      body << ", \\\n     " << dataRef(2) << " using 1:2 with points pt 2 ps 2.5 lw 3 lc rgb '#C00000' title 'target'";
+    body << "\n";
+  }
+  job.body = body.str();
+  return detail::render(job, output, settings);
+}
+
+}  // namespace osclab::plot

@@ -1,0 +1,3 @@
+add_executable(test_plot test_plot.cpp)
+target_link_libraries(test_plot PRIVATE osclab_plot osclab_test_main osclab_warnings)
+catch_discover_tests(test_plot)
