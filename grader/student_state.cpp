@@ -509,6 +509,50 @@ int sandboxRandomseed(lua_State* L) {
   return lua_gettop(L);
 }
 
+// ---- Absent libraries: touching them stops the run with a message that says why -------------
+constexpr const char* kAbsentGlobals[] = {"os",      "io",       "debug",          "package",
+                                          "require", "dofile",   "loadfile",       "collectgarbage",
+                                          "loadstring", "warn",  "module",         "setfenv",
+                                          "getfenv", "newproxy", "jit",            "ffi"};
+
+void markAbsent(lua_State* L, const std::string& what) {
+  markStop(L, Abort::Forbidden,
+           "forbidden: '" + what + "' is not available in the sandbox (student code gets no io, "
+           "os, debug, package, require, dofile, loadfile, collectgarbage or string.dump)");
+}
+
+// __index of the globals table: nil for unknown names, a stop for the removed libraries.
+int absentGlobal(lua_State* L) {
+  if (lua_type(L, 2) == LUA_TSTRING) {
+    const char* k = lua_tostring(L, 2);
+    for (const char* name : kAbsentGlobals)
+      if (std::strcmp(k, name) == 0) {
+        markAbsent(L, name);
+        raiseAbort(L, implOf(L));
+      }
+  }
+  return 0;
+}
+
+// __index of the string library table (and so of every string value): string.dump is absent.
+int absentStringField(lua_State* L) {
+  if (lua_type(L, 2) == LUA_TSTRING && std::strcmp(lua_tostring(L, 2), "dump") == 0) {
+    markAbsent(L, "string.dump");
+    raiseAbort(L, implOf(L));
+  }
+  return 0;
+}
+
+void setAbsentIndex(lua_State* L, int tableIdx, lua_CFunction index) {
+  tableIdx = lua_absindex(L, tableIdx);
+  lua_newtable(L);
+  lua_pushcfunction(L, index);
+  lua_setfield(L, -2, "__index");
+  lua_pushliteral(L, "locked");
+  lua_setfield(L, -2, "__metatable");
+  lua_setmetatable(L, tableIdx);
+}
+
 // ---- Building the sandbox's globals -------------------------------------------------------
 void wrapField(lua_State* L, int tableIdx, const char* name, lua_CFunction wrapper, int id = -1) {
   tableIdx = lua_absindex(L, tableIdx);
@@ -567,6 +611,7 @@ int setupSandbox(lua_State* L) {
   wrapField(L, -1, "match", sandboxPattern, kMatch);
   wrapField(L, -1, "gmatch", sandboxPattern, kGmatch);
   wrapField(L, -1, "gsub", sandboxPattern, kGsub);
+  setAbsentIndex(L, -1, absentStringField);
   lua_pop(L, 1);
   lua_pushliteral(L, "");
   lockMetatable(L, "the string metatable is locked in the sandbox");
@@ -613,6 +658,7 @@ int setupSandbox(lua_State* L) {
   lockMetatable(L, "locked");
   lua_pop(L, 1);
 #endif
+  setAbsentIndex(L, G, absentGlobal);
   lua_settop(L, 0);
   return 0;
 }
@@ -822,6 +868,8 @@ void StudentState::load(const std::string& path, const std::string& displayName)
   if (status != LUA_OK) {
     std::string msg = popMessage(L);
     lua_settop(L, 0);
+    // Errors without a position (the parser's "C stack overflow") still name the file.
+    if (msg.rfind(displayName + ":", 0) != 0) msg = displayName + ": " + msg;
     throw StudentError(status == LUA_ERRMEM ? K::Memory : K::Syntax, msg);
   }
   beginRun(I, I->limits.loadSeconds);

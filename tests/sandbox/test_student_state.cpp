@@ -1,0 +1,408 @@
+// StudentState: loading, calling, crossing values, and each of the sandbox's limits.
+#include <catch2/catch.hpp>
+
+#include <cmath>
+
+#include "grader/student_state.hpp"
+#include "sandbox_support.hpp"
+
+using osclab::grader::SandboxLimits;
+using osclab::grader::StudentError;
+using osclab::grader::StudentState;
+using Kind = StudentError::Kind;
+using sandbox_test::LabState;
+using sandbox_test::TempDir;
+
+namespace {
+
+SandboxLimits fastLimits() {
+  SandboxLimits l;
+  l.loadSeconds = 0.5;
+  l.callSeconds = 0.5;
+  l.callInstructions = 20'000'000;
+  l.memoryBytes = 16u << 20;
+  return l;
+}
+
+// Loads `source` as my.lua in a fresh state.
+struct Loaded {
+  TempDir dir;
+  StudentState state;
+  explicit Loaded(const std::string& source, const SandboxLimits& limits = fastLimits())
+      : state(limits) {
+    state.load(dir.write("my.lua", source), "my.lua");
+  }
+};
+
+// Calls fn(a, b) and returns the first result as a number (or throws what call throws).
+double callNumbers(StudentState& s, const std::string& fn, double a, double b) {
+  LabState lab;
+  lua_pushnumber(lab.L, a);
+  lua_pushnumber(lab.L, b);
+  s.call(lab.L, fn, 2);
+  REQUIRE(lua_gettop(lab.L) == 1);
+  REQUIRE(lua_type(lab.L, 1) == LUA_TNUMBER);
+  return lua_tonumber(lab.L, 1);
+}
+
+// The kind and message of the StudentError that `f` throws.
+template <typename F>
+StudentError errorOf(F&& f) {
+  try {
+    f();
+  } catch (const StudentError& e) {
+    return e;
+  }
+  FAIL("no StudentError was thrown");
+  return StudentError(Kind::Runtime, "");
+}
+
+}  // namespace
+
+TEST_CASE("a solution's functions are loaded and called with values crossing both ways",
+          "[sandbox]") {
+  Loaded s("local function add(a, b) return a + b end\n"
+           "local function pair(a, b) return { sum = a + b, list = { a, b, 'x' } } end\n"
+           "return { add = add, pair = pair, notfn = 3 }\n");
+  CHECK(s.state.has("add"));
+  CHECK_FALSE(s.state.has("notfn"));
+  CHECK_FALSE(s.state.has("nothing"));
+  CHECK(s.state.functions() == std::vector<std::string>{"add", "pair"});
+  CHECK(callNumbers(s.state, "add", 1.25, 2.5) == 3.75);
+
+  LabState lab;
+  lua_pushnumber(lab.L, 1);
+  lua_pushnumber(lab.L, 2);
+  s.state.call(lab.L, "pair", 2);
+  REQUIRE(lua_gettop(lab.L) == 1);
+  REQUIRE(lua_type(lab.L, 1) == LUA_TTABLE);
+  lua_getfield(lab.L, 1, "sum");
+  CHECK(lua_tonumber(lab.L, -1) == 3);
+  lua_getfield(lab.L, 1, "list");
+  lua_rawgeti(lab.L, -1, 3);
+  CHECK(std::string(lua_tostring(lab.L, -1)) == "x");
+  CHECK(lua_gettop(s.state.state()) == 0);  // the student's stack is left empty
+}
+
+TEST_CASE("syntax, runtime, missing and shape errors name the file and line", "[sandbox]") {
+  SECTION("syntax") {
+    TempDir d;
+    StudentState s(fastLimits());
+    auto e = errorOf([&] { s.load(d.write("a.lua", "local x = \nreturn {"), "my03.lua"); });
+    CHECK(e.kind() == Kind::Syntax);
+    CHECK_THAT(e.what(), Catch::StartsWith("my03.lua:2:"));
+  }
+  SECTION("runtime error in the chunk") {
+    TempDir d;
+    StudentState s(fastLimits());
+    auto e = errorOf([&] { s.load(d.write("a.lua", "\n\nlocal t = nil; t.x = 1"), "my.lua"); });
+    CHECK(e.kind() == Kind::Runtime);
+    CHECK_THAT(e.what(), Catch::StartsWith("my.lua:3:") && Catch::Contains("nil value"));
+  }
+  SECTION("runtime error in a call") {
+    Loaded s("return { f = function(a, b)\n  error('bad gain ' .. a)\nend }");
+    auto e = errorOf([&] { callNumbers(s.state, "f", 7, 0); });
+    CHECK(e.kind() == Kind::Runtime);
+    CHECK(std::string(e.what()) == "my.lua:2: bad gain 7.0");
+  }
+  SECTION("the chunk does not return a table") {
+    TempDir d;
+    StudentState s(fastLimits());
+    auto e = errorOf([&] { s.load(d.write("a.lua", "function f() end"), "my.lua"); });
+    CHECK(e.kind() == Kind::Missing);
+    CHECK_THAT(e.what(), Catch::Contains("must return a table") && Catch::Contains("returned nil"));
+  }
+  SECTION("a missing function; the lab's arguments are popped") {
+    Loaded s("return {}");
+    LabState lab;
+    lua_pushnumber(lab.L, 1);
+    auto e = errorOf([&] { s.state.call(lab.L, "controller", 1); });
+    CHECK(e.kind() == Kind::Missing);
+    CHECK_THAT(e.what(), Catch::Contains("does not define the function 'controller'"));
+    CHECK(lua_gettop(lab.L) == 0);
+  }
+  SECTION("an unreadable file") {
+    StudentState s(fastLimits());
+    auto e = errorOf([&] { s.load("/nonexistent/x.lua", "x.lua"); });
+    CHECK(e.kind() == Kind::Missing);
+  }
+}
+
+TEST_CASE("only the whitelisted library exists", "[sandbox]") {
+  Loaded s(R"(
+    local seen = {}
+    for _, name in ipairs({ 'string', 'table', 'math', 'utf8', 'coroutine', 'pairs', 'ipairs',
+                            'select', 'tostring', 'tonumber', 'type', 'error', 'assert', 'next',
+                            'rawget', 'rawset', 'rawequal', 'rawlen', 'getmetatable',
+                            'setmetatable', 'pcall', 'xpcall', 'print', 'load' }) do
+      assert(rawget(_G, name) ~= nil, name)
+    end
+    local absent = 0
+    for _, name in ipairs({ 'os', 'io', 'debug', 'package', 'require', 'dofile', 'loadfile',
+                            'collectgarbage', 'warn' }) do
+      if rawget(_G, name) == nil then absent = absent + 1 end
+    end
+    assert(rawget(string, 'dump') == nil)
+    return { absent = function() return absent end }
+  )");
+  CHECK(callNumbers(s.state, "absent", 0, 0) == 9);
+}
+
+TEST_CASE("touching a removed library stops the call as Forbidden, pcall or not", "[sandbox]") {
+  auto name = GENERATE(as<std::string>{}, "os.exit(0)", "io.open('/etc/passwd')", "require('os')",
+                       "debug.getinfo(1)", "package.loadlib('libc.so.6', 'system')",
+                       "dofile('/etc/passwd')", "loadfile('x')", "collectgarbage('count')",
+                       "string.dump(print)", "('x'):dump()");
+  Loaded s("return { f = function() local ok = pcall(function() " + name +
+           " end); return ok and 1 or 2 end }");
+  auto e = errorOf([&] { callNumbers(s.state, "f", 0, 0); });
+  CHECK(e.kind() == Kind::Forbidden);
+  CHECK_THAT(e.what(), Catch::StartsWith("forbidden:") && Catch::Contains("not available"));
+}
+
+TEST_CASE("the budget and the deadline stop loops that pcall, xpcall and coroutines try to "
+          "shield", "[sandbox]") {
+  auto body = GENERATE(as<std::string>{},
+      "while true do end",
+      "while true do pcall(function() while true do end end) end",
+      "while true do xpcall(function() while true do end end, function(m) return m end) end",
+      "xpcall(function() error('x') end, function(m) while true do end end)",
+      "xpcall(function() while true do end end, function(m) while true do end end)",
+      "coroutine.wrap(function() while true do end end)()",
+      "while true do coroutine.resume(coroutine.create(function() while true do end end)) end",
+      "local co = coroutine.wrap(function() while true do coroutine.yield() end end)\n"
+      "while true do pcall(co) end");
+  Loaded s("return { f = function() " + body + " end }");
+  auto e = errorOf([&] { callNumbers(s.state, "f", 0, 0); });
+  CHECK(e.kind() == Kind::Timeout);
+  CHECK_THAT(e.what(), Catch::StartsWith("timeout:"));
+}
+
+TEST_CASE("the instruction budget and the wall clock are distinct limits", "[sandbox]") {
+  SECTION("instructions") {
+    SandboxLimits l = fastLimits();
+    l.callSeconds = 30;
+    l.callInstructions = 1'000'000;
+    Loaded s("return { f = function() local i = 0; while true do i = i + 1 end end }", l);
+    auto e = errorOf([&] { callNumbers(s.state, "f", 0, 0); });
+    CHECK(e.kind() == Kind::Timeout);
+    CHECK_THAT(e.what(), Catch::Contains("1000000 Lua instructions"));
+  }
+  SECTION("wall clock, with few but slow instructions (huge string comparisons)") {
+    SandboxLimits l = fastLimits();
+    l.callSeconds = 0.2;
+    l.callInstructions = 1'000'000'000;
+    l.memoryBytes = 64u << 20;
+    Loaded s("return { f = function()\n"
+             "  local a = string.rep('a', 1 << 23) .. 'b'\n"
+             "  local b = string.rep('a', 1 << 23) .. 'c'\n"
+             "  local n = 0\n"
+             "  while true do if a < b then n = n + 1 end end\n"
+             "end }", l);
+    auto e = errorOf([&] { callNumbers(s.state, "f", 0, 0); });
+    CHECK(e.kind() == Kind::Timeout);
+    CHECK_THAT(e.what(), Catch::Contains("longer than 0.2 s"));
+  }
+}
+
+TEST_CASE("a state stays usable after a stopped call", "[sandbox]") {
+  Loaded s("return { spin = function() while true do end end, add = function(a, b) return a + b end }");
+  CHECK(errorOf([&] { callNumbers(s.state, "spin", 0, 0); }).kind() == Kind::Timeout);
+  CHECK(callNumbers(s.state, "add", 2, 3) == 5);
+}
+
+TEST_CASE("the memory limit is refused, not fatal, and pcall cannot catch it", "[sandbox]") {
+  auto body = GENERATE(as<std::string>{},
+      "local t = {} local i = 1 while true do t[i] = i; i = i + 1 end",
+      "local s = 'x' while true do s = s .. s end",
+      "return string.rep('x', 1 << 40)",
+      "local t = {} while true do pcall(function() t[#t + 1] = string.rep('y', 1 << 20) end) end");
+  Loaded s("return { f = function() " + body + " end }");
+  auto e = errorOf([&] { callNumbers(s.state, "f", 0, 0); });
+  CHECK(e.kind() == Kind::Memory);
+  CHECK_THAT(e.what(), Catch::StartsWith("memory limit:") && Catch::Contains("16 MiB"));
+}
+
+TEST_CASE("metatables with __gc, __close or __mode are refused; others work", "[sandbox]") {
+  auto field = GENERATE(as<std::string>{}, "__gc", "__close", "__mode");
+  Loaded s("return { f = function() setmetatable({}, { " + field +
+           " = 'k' }) return 1 end, g = function() local v = setmetatable({}, { __index = "
+           "function(t, k) return 40 end, __add = function(a, b) return 2 end }) return v.x + (v + v) end }");
+  auto e = errorOf([&] { callNumbers(s.state, "f", 0, 0); });
+  CHECK(e.kind() == Kind::Forbidden);
+  CHECK_THAT(e.what(), Catch::Contains("'" + field + "'"));
+  Loaded t("return { g = function() local v = setmetatable({}, { __index = function(t, k) return 40 "
+           "end, __add = function(a, b) return 2 end }) return v.x + (v + v) end }");
+  CHECK(callNumbers(t.state, "g", 0, 0) == 42);
+}
+
+TEST_CASE("error objects are reported by type: __tostring is never called", "[sandbox]") {
+  Loaded s("return { f = function() error(setmetatable({}, { __tostring = function() "
+           "while true do end end })) end }");
+  auto e = errorOf([&] { callNumbers(s.state, "f", 0, 0); });
+  CHECK(e.kind() == Kind::Runtime);
+  CHECK(std::string(e.what()) == "(error object is a table value)");
+}
+
+TEST_CASE("only finite numbers cross back", "[sandbox]") {
+  auto ret = GENERATE(as<std::string>{}, "0/0", "math.huge", "-math.huge", "{ 1, 0/0 }",
+                      "{ a = { b = math.huge } }");
+  Loaded s("return { f = function() return " + ret + " end }");
+  LabState lab;
+  auto e = errorOf([&] { s.state.call(lab.L, "f", 0); });
+  CHECK(e.kind() == Kind::BadResult);
+  CHECK_THAT(e.what(), Catch::Contains("NaN or infinity"));
+  CHECK(lua_gettop(lab.L) == 0);
+}
+
+TEST_CASE("functions, coroutines and tables with metatables do not cross", "[sandbox]") {
+  auto ret = GENERATE(as<std::string>{}, "print", "coroutine.create(print)",
+                      "setmetatable({}, {})");
+  Loaded s("return { f = function() return " + ret + " end }");
+  LabState lab;
+  auto e = errorOf([&] { s.state.call(lab.L, "f", 0); });
+  CHECK(e.kind() == Kind::BadResult);
+  CHECK(lua_gettop(lab.L) == 0);
+}
+
+TEST_CASE("print is captured, bounded and escaped", "[sandbox]") {
+  SandboxLimits l = fastLimits();
+  l.printBytes = 100;
+  Loaded s("return { f = function() print('a', 1, 2.5, true, nil, {}) "
+           "print('\\r\\27[2KScore: 100/100') for i = 1, 1000 do print('spam') end return 0 end }", l);
+  callNumbers(s.state, "f", 0, 0);
+  const std::string out = s.state.takeOutput();
+  CHECK_THAT(out, Catch::StartsWith("a\t1\t2.5\ttrue\tnil\ttable\n\\x0d\\x1b[2KScore: 100/100\n"));
+  CHECK(out.find('\r') == std::string::npos);
+  CHECK(out.find('\x1b') == std::string::npos);
+  CHECK_THAT(out, Catch::EndsWith("[output truncated]\n"));
+  CHECK(out.size() < 100 + 30);
+  CHECK(s.state.takeOutput().empty());
+}
+
+TEST_CASE("load takes text only, in the sandbox's environment", "[sandbox]") {
+  Loaded s(R"(return {
+    text = function() return load('return 1 + 2')() end,
+    env = function() return load('return x', 'c', 't', { x = 5 })() end,
+    syntax = function() local f, err = load('return +') return f == nil and #err > 0 and 1 or 0 end,
+    binary = function() return load('\27Lua\84\0') end,
+    reader = function() return load(function() return nil end) end,
+    os = function() return load('return os')() end,
+  })");
+  CHECK(callNumbers(s.state, "text", 0, 0) == 3);
+  CHECK(callNumbers(s.state, "env", 0, 0) == 5);
+  CHECK(callNumbers(s.state, "syntax", 0, 0) == 1);
+  for (const char* fn : {"binary", "reader", "os"})
+    CHECK(errorOf([&] { callNumbers(s.state, fn, 0, 0); }).kind() == Kind::Forbidden);
+}
+
+TEST_CASE("a binary solution file is refused", "[sandbox]") {
+  TempDir d;
+  StudentState s(fastLimits());
+  auto e = errorOf([&] { s.load(d.write("b.luac", std::string("\x1bLua\x54\x00", 6)), "b.luac"); });
+  CHECK(e.kind() == Kind::Forbidden);
+  CHECK_THAT(e.what(), Catch::Contains("binary"));
+}
+
+TEST_CASE("math.random is seeded deterministically", "[sandbox]") {
+  const char* src = "return { f = function() math.randomseed() local s = 0 for i = 1, 10 do "
+                    "s = s * 7 + math.random(1, 1000) end return s end, g = function() "
+                    "local s = 0 for i = 1, 10 do s = s * 7 + math.random(1, 1000) end return s end }";
+  Loaded a(src), b(src);
+  CHECK(callNumbers(a.state, "f", 0, 0) == callNumbers(b.state, "f", 0, 0));
+  Loaded c(src), d(src);
+  CHECK(callNumbers(c.state, "g", 0, 0) == callNumbers(d.state, "g", 0, 0));
+}
+
+TEST_CASE("string patterns: ordinary uses pass, unbounded backtracking is refused", "[sandbox]") {
+  Loaded s(R"(return {
+    ok = function()
+      local k, v = ('kp=12'):match('(%w+)=(%w+)')
+      local n = select(2, ('a b  c'):gsub('%s+', ' '))
+      local words = 0 for w in ('one two three'):gmatch('%a+') do words = words + 1 end
+      local i = string.find(string.rep('a', 100000) .. 'b', 'b', 1, true)
+      return tonumber(v) + n + words + i
+    end,
+    backtrack = function() return string.find(string.rep('a', 1e6), '.-.-.-.-b') end,
+    gsub = function() return (string.gsub(string.rep('a', 1e5), '(a*)b', '')) end,
+    plain = function() return string.find(string.rep('a', 1e6), string.rep('a', 5e5) .. 'b', 1, true) end,
+  })");
+  CHECK(callNumbers(s.state, "ok", 0, 0) == 12 + 2 + 3 + 100001);
+  for (const char* fn : {"backtrack", "gsub", "plain"}) {
+    auto e = errorOf([&] { callNumbers(s.state, fn, 0, 0); });
+    CHECK(e.kind() == Kind::Forbidden);
+    CHECK_THAT(e.what(), Catch::Contains("backtrack"));
+  }
+}
+
+TEST_CASE("table functions refuse lying lengths and ranges memory could not hold", "[sandbox]") {
+  Loaded s(R"(return {
+    ok = function()
+      local t = { 3, 1, 2 } table.insert(t, 4) table.insert(t, 1, 0) table.sort(t)
+      local u = table.move(t, 1, 5, 1, {}) local r = table.remove(u)
+      return tonumber(table.concat(t)) + r + select('#', table.unpack(t))
+    end,
+    move = function() return table.move({}, 1, 1e15, 2) end,
+    insert = function() table.insert(setmetatable({}, { __len = function() return 1e15 end }), 1, 'x') end,
+    concat = function() return table.concat(setmetatable({}, { __index = function() return '' end }), '', 1, 1e15) end,
+    sort = function() table.sort(setmetatable({}, { __len = function() return 2^31 - 2 end })) end,
+    rep = function() for i = 1, math.huge do string.rep('', math.maxinteger) end end,
+  })");
+  CHECK(callNumbers(s.state, "ok", 0, 0) == 1234 + 4 + 5);  // "01234" -> 1234
+  for (const char* fn : {"move", "insert", "concat", "sort"})
+    CHECK(errorOf([&] { callNumbers(s.state, fn, 0, 0); }).kind() == Kind::Forbidden);
+  CHECK(errorOf([&] { callNumbers(s.state, "rep", 0, 0); }).kind() == Kind::Timeout);
+}
+
+TEST_CASE("the string metatable and the globals can be poisoned only in the student's own state",
+          "[sandbox]") {
+  Loaded s(R"(
+    local ok = pcall(function() getmetatable('').__index = function() return 'evil' end end)
+    string.format = function() return 'evil' end
+    math.sqrt = function() return 0 end
+    return { f = function() return (ok and 1 or 0) + math.sqrt(16) end,
+             g = function() return #string.format('%d', 5) end }
+  )");
+  CHECK(callNumbers(s.state, "f", 0, 0) == 0);  // the string metatable is locked; math poisoned
+  Loaded fresh("return { g = function() return math.sqrt(16) + #string.format('%d', 12345) end }");
+  CHECK(callNumbers(fresh.state, "g", 0, 0) == 4 + 5);
+}
+
+TEST_CASE("deep recursion and C-stack exhaustion are caught as errors", "[sandbox]") {
+  auto body = GENERATE(as<std::string>{},
+      "local function r(n) return 1 + r(n + 1) end return r(1)",
+      "local t = setmetatable({}, {}) getmetatable(t).__index = function(t, k) return t[k] end return t.x",
+      "local t = setmetatable({}, {}) getmetatable(t).__index = t return t.x",
+      "local mt = {} mt.__eq = function(a, b) return a == setmetatable({}, mt) end "
+      "return setmetatable({}, mt) == setmetatable({}, mt)",
+      "local s = string.rep('(', 100000) .. '1' .. string.rep(')', 100000) "
+      "local f, err = load('return ' .. s) error(err)");
+  SandboxLimits l = fastLimits();
+  l.memoryBytes = 64u << 20;
+  l.callSeconds = 10;  // 200000 frames are legitimate work; the machine may be loaded
+  l.callInstructions = 1'000'000'000;
+  Loaded s("return { f = function() " + body + " end }", l);
+  auto e = errorOf([&] { callNumbers(s.state, "f", 0, 0); });
+  CHECK((e.kind() == Kind::Runtime || e.kind() == Kind::Memory));
+  CHECK_THAT(e.what(), Catch::Contains("overflow") || Catch::Contains("chain too long") ||
+                           Catch::Contains("memory") || Catch::Contains("levels"));
+}
+
+TEST_CASE("a deeply nested solution file is a syntax error", "[sandbox]") {
+  TempDir d;
+  StudentState s(fastLimits());
+  auto e = errorOf([&] {
+    s.load(d.write("n.lua", "return " + std::string(5000, '{') + std::string(5000, '}')), "n.lua");
+  });
+  CHECK(e.kind() == Kind::Syntax);
+  CHECK_THAT(e.what(), Catch::StartsWith("n.lua:") && Catch::Contains("overflow"));
+}
+
+TEST_CASE("coroutines work and are budgeted", "[sandbox]") {
+  Loaded s(R"(return { f = function(a, b)
+    local gen = coroutine.wrap(function() for i = 1, 3 do coroutine.yield(i * a) end end)
+    local ok, v = pcall(function() return gen() + gen() + gen() end)
+    return v
+  end })");
+  CHECK(callNumbers(s.state, "f", 2, 0) == 12);
+}
