@@ -53,8 +53,8 @@ namespace {
 
 using Clock = std::chrono::steady_clock;
 
-constexpr int kHookInterval = 1000;          // VM instructions between hook calls (see below)
-constexpr auto kSlowInterval = std::chrono::milliseconds(1);
+constexpr int kHookInterval = 100;           // VM instructions between hook calls (see below)
+constexpr auto kSlowInterval = std::chrono::milliseconds(5);
 constexpr double kMaxPatternSteps = 5e7;     // matcher steps a pattern call may need at worst
 constexpr std::size_t kMaxSourceBytes = 1u << 20;  // solution files and load() chunks
 constexpr int kMaxCopyDepth = 8;
@@ -81,6 +81,7 @@ struct Sandbox {
   std::int64_t budget = 0;
   Clock::time_point deadline{};
   Clock::time_point lastHook{};
+  int slowIntervals = 0;     // consecutive hook intervals slower than kSlowInterval
   double seconds = 0;        // the wall-clock limit of the current run, for messages
   Abort abort = Abort::None;
   std::string abortText;
@@ -139,10 +140,12 @@ void* sandboxAlloc(void* ud, void* ptr, std::size_t osize, std::size_t nsize) {
 }
 
 // ---- Count hook: instruction budget and wall-clock deadline ------------------------------------
-// Every kHookInterval instructions; a thread whose interval took longer than kSlowInterval (huge
-// string comparisons, concatenations, emergency collections) is switched to a check per
-// instruction, so one slow instruction at most overshoots the deadline. Coroutines inherit the
-// hook from the thread that creates them (lua_newthread copies it).
+// Every kHookInterval instructions. Some instructions are slow (comparing or concatenating
+// strings of megabytes: a few ms each at the 64 MiB limit), so the deadline can be overshot by
+// at most one interval of them; a thread whose intervals keep being that slow (two in a row over
+// kSlowInterval) is switched to a check per instruction. That switch happens at most once per
+// thread: lua_sethook walks the whole call stack, so it must not be called often.
+// Coroutines inherit the hook from the thread that creates them (lua_newthread copies it).
 void countHook(lua_State* L, lua_Debug*) {
   Impl* I = implOf(L);
   if (!I->running) return;
@@ -161,7 +164,13 @@ void countHook(lua_State* L, lua_Debug*) {
     I->stop(Abort::Timeout, std::string("timeout: the solution ran longer than ") + buf + " s");
     raiseAbort(L, I);
   }
-  if (interval > 1 && now - I->lastHook > kSlowInterval) lua_sethook(L, countHook, LUA_MASKCOUNT, 1);
+  if (interval > 1) {
+    I->slowIntervals = now - I->lastHook > kSlowInterval ? I->slowIntervals + 1 : 0;
+    if (I->slowIntervals >= 2) {
+      I->slowIntervals = 0;
+      lua_sethook(L, countHook, LUA_MASKCOUNT, 1);
+    }
+  }
   I->lastHook = now;
 }
 
@@ -819,6 +828,7 @@ void beginRun(Impl* I, double seconds) {
   I->abort = Abort::None;
   I->abortText.clear();
   I->memoryHit = false;
+  I->slowIntervals = 0;
   I->lastHook = Clock::now();
   I->deadline = I->lastHook + std::chrono::duration_cast<Clock::duration>(
                                   std::chrono::duration<double>(seconds));

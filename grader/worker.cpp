@@ -323,17 +323,29 @@ WorkerOutcome runIsolated(const std::function<std::string()>& job, const WorkerL
   // Wait (up to the deadline) for the child to finish; kill its whole process group before
   // reaping, while the unreaped child still holds the group id so it cannot be reused.
   if (!timedOut && !tooLarge) {
+#ifdef SYS_pidfd_open
+    const int pidfd = static_cast<int>(::syscall(SYS_pidfd_open, pid, 0));  // readable on exit
+#else
+    const int pidfd = -1;
+#endif
     for (;;) {
       siginfo_t info{};
       int r = ::waitid(P_PID, static_cast<id_t>(pid), &info, WEXITED | WNOHANG | WNOWAIT);
       if (r == 0 && info.si_pid == pid) break;
       if (r < 0 && errno != EINTR) break;
-      if (Clock::now() >= deadline) {
+      auto left = std::chrono::duration_cast<std::chrono::milliseconds>(deadline - Clock::now());
+      if (left.count() <= 0) {
         timedOut = true;
         break;
       }
-      ::usleep(500);
+      if (pidfd >= 0) {
+        pollfd p{pidfd, POLLIN, 0};
+        ::poll(&p, 1, static_cast<int>(std::min<long long>(left.count() + 1, 1 << 30)));
+      } else {
+        ::usleep(500);
+      }
     }
+    if (pidfd >= 0) ::close(pidfd);
   }
   ::kill(-pid, SIGKILL);
   ::kill(pid, SIGKILL);

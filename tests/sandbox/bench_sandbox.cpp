@@ -1,1 +1,136 @@
-int main() { return 0; }
+// What the sandbox costs: a fresh StudentState with a small solution loaded, one call and close;
+// one call into a loaded state (4 numbers in, a table of 2 out) against a bare lua_pcall; the
+// count hook's overhead on a Lua loop; one runIsolated round trip. Prints microseconds.
+// Run: build-<you>/tests/sandbox/bench_sandbox [repetitions]
+#include <chrono>
+#include <cstdio>
+#include <cstdlib>
+#include <filesystem>
+#include <fstream>
+#include <string>
+#include <unistd.h>
+
+extern "C" {
+#include <lauxlib.h>
+#include <lualib.h>
+}
+
+#include "grader/student_state.hpp"
+#include "grader/worker.hpp"
+
+using namespace osclab::grader;
+using Clock = std::chrono::steady_clock;
+
+namespace {
+
+const char* kSolution =
+    "local function controller(q1, q2, qd1, qd2)\n"
+    "  local kp, kd = 100, 20\n"
+    "  return { kp * (1 - q1) - kd * qd1, kp * (0.5 - q2) - kd * qd2 }\n"
+    "end\n"
+    "local function spin(n) local s = 0 for i = 1, n do s = s + i * 0.5 end return s end\n"
+    "return { controller = controller, spin = spin }\n";
+
+template <typename F>
+double microsPer(int n, F&& f) {
+  const auto t0 = Clock::now();
+  for (int i = 0; i < n; ++i) f();
+  return std::chrono::duration<double, std::micro>(Clock::now() - t0).count() / n;
+}
+
+void push4(lua_State* L) {
+  for (double x : {0.1, 0.2, 0.3, 0.4}) lua_pushnumber(L, x);
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  const int n = argc > 1 ? std::atoi(argv[1]) : 2000;
+  const auto dir = std::filesystem::temp_directory_path() / ("osclab-bench-" + std::to_string(::getpid()));
+  std::filesystem::create_directories(dir);
+  const std::string path = (dir / "sol.lua").string();
+  std::ofstream(path) << kSolution;
+
+  lua_State* lab = luaL_newstate();
+  luaL_openlibs(lab);
+
+  // 1. Fresh sandboxed state + load + one call + close, against a bare state doing the same.
+  const double fresh = microsPer(n, [&] {
+    StudentState s;
+    s.load(path, "sol.lua");
+    push4(lab);
+    s.call(lab, "controller", 4);
+    lua_settop(lab, 0);
+  });
+  const double bare = microsPer(n, [&] {
+    lua_State* L = luaL_newstate();
+    luaL_openlibs(L);
+    luaL_loadstring(L, kSolution);
+    lua_pcall(L, 0, 1, 0);
+    lua_getfield(L, -1, "controller");
+    push4(L);
+    lua_pcall(L, 4, 1, 0);
+    lua_close(L);
+  });
+
+  // 2. One call into a loaded state: StudentState::call vs lua_pcall in a bare state.
+  StudentState s;
+  s.load(path, "sol.lua");
+  lua_State* B = luaL_newstate();
+  luaL_openlibs(B);
+  luaL_loadstring(B, kSolution);
+  lua_pcall(B, 0, 1, 0);
+  const int table = lua_gettop(B);
+  const int calls = n * 50;
+  const double sandboxCall = microsPer(calls, [&] {
+    push4(lab);
+    s.call(lab, "controller", 4);
+    lua_settop(lab, 0);
+  });
+  const double bareCall = microsPer(calls, [&] {
+    lua_getfield(B, table, "controller");
+    push4(B);
+    lua_pcall(B, 4, 1, 0);
+    lua_pop(B, 1);
+  });
+
+  // 3. The count hook on pure Lua work: spin(1e6) in the sandbox vs the bare state.
+  const int reps = 20;
+  const double hooked = microsPer(reps, [&] {
+    lua_pushinteger(lab, 1000000);
+    s.call(lab, "spin", 1);
+    lua_settop(lab, 0);
+  });
+  const double unhooked = microsPer(reps, [&] {
+    lua_getfield(B, table, "spin");
+    lua_pushinteger(B, 1000000);
+    lua_pcall(B, 1, 1, 0);
+    lua_pop(B, 1);
+  });
+
+  // 4. runIsolated round trip with a trivial job, and with the fresh-state job inside.
+  const int forks = std::max(1, n / 20);
+  const double isolated = microsPer(forks, [&] { runIsolated([] { return std::string("x"); }); });
+  const double isolatedCheck = microsPer(forks, [&] {
+    runIsolated([&] {
+      StudentState t;
+      t.load(path, "sol.lua");
+      lua_State* l = luaL_newstate();
+      push4(l);
+      t.call(l, "controller", 4);
+      lua_close(l);
+      return std::string("ok");
+    });
+  });
+
+  std::printf("fresh StudentState + load + 1 call + close: %8.1f us  (bare lua_State: %.1f us)\n", fresh, bare);
+  std::printf("one call (4 numbers in, table of 2 out):    %8.3f us  (bare lua_pcall: %.3f us)\n", sandboxCall, bareCall);
+  std::printf("Lua loop of 1e6 iterations:                 %8.0f us  (no hook: %.0f us, overhead %.0f %%)\n",
+              hooked, unhooked, 100.0 * (hooked / unhooked - 1));
+  std::printf("runIsolated, trivial job:                   %8.0f us\n", isolated);
+  std::printf("runIsolated, fresh state + load + 1 call:   %8.0f us\n", isolatedCheck);
+  lua_close(B);
+  lua_close(lab);
+  std::filesystem::remove_all(dir);
+  return 0;
+}

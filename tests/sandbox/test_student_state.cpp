@@ -6,6 +6,10 @@
 #include "grader/student_state.hpp"
 #include "sandbox_support.hpp"
 
+#ifndef OSCLAB_SANDBOX_NO_MATRICES
+#include "lua_bindings/osclab_lua.hpp"
+#endif
+
 using osclab::grader::SandboxLimits;
 using osclab::grader::StudentError;
 using osclab::grader::StudentState;
@@ -406,3 +410,38 @@ TEST_CASE("coroutines work and are budgeted", "[sandbox]") {
   end })");
   CHECK(callNumbers(s.state, "f", 2, 0) == 12);
 }
+
+#ifndef OSCLAB_SANDBOX_NO_MATRICES
+TEST_CASE("vectors and matrices cross both ways; their metatables are out of reach", "[sandbox]") {
+  Loaded s(R"(return {
+    scale = function(v, k) return vec{ v[1] * k, v[2] * k } end,
+    eye = function() return mat{ { 1, 0 }, { 0, 1 } } end,
+    nan = function() return vec{ 1, 0 / 0 } end,
+    inf = function() return { torque = mat{ { 1, math.huge } } } end,
+    locked = function() return getmetatable(vec{ 1 }) == 'locked' and getmetatable(mat{ { 1 } }) == 'locked' and 1 or 0 end,
+  })");
+  LabState lab;
+  osclab::lua::openMatrices(lab.L);
+  osclab::Vec v(2);
+  v << 1.5, -2.0;
+  osclab::lua::pushVector(lab.L, v);
+  lua_pushnumber(lab.L, 2);
+  s.state.call(lab.L, "scale", 2);
+  REQUIRE(osclab::lua::isVector(lab.L, -1));
+  const osclab::Vec got = osclab::lua::checkVector(lab.L, -1);
+  CHECK(got.size() == 2);
+  CHECK(got(0) == 3.0);
+  CHECK(got(1) == -4.0);
+  lua_settop(lab.L, 0);
+  s.state.call(lab.L, "eye", 0);
+  REQUIRE(osclab::lua::isMatrix(lab.L, -1));
+  CHECK(osclab::lua::checkMatrix(lab.L, -1) == osclab::Mat::Identity(2, 2));
+  lua_settop(lab.L, 0);
+  for (const char* fn : {"nan", "inf"}) {
+    auto e = errorOf([&] { s.state.call(lab.L, fn, 0); });
+    CHECK(e.kind() == Kind::BadResult);
+    CHECK(lua_gettop(lab.L) == 0);
+  }
+  CHECK(callNumbers(s.state, "locked", 0, 0) == 1);
+}
+#endif
