@@ -8,7 +8,7 @@ if(NOT OSCLAB_ENGINE_CORE_ONLY)
 endif()
 file(GLOB engine_sources CONFIGURE_DEPENDS ${engine_globs})
 add_library(osclab_engine STATIC ${engine_sources})
-target_include_directories(osclab_engine PUBLIC "${PROJECT_SOURCE_DIR}")
+target_include_directories(osclab_engine PUBLIC "${CMAKE_CURRENT_SOURCE_DIR}/..")
 target_link_libraries(osclab_engine PUBLIC Eigen3::Eigen PRIVATE SimTKsimbody osclab_warnings)
 # Debian's libSimTKcommon is built without NDEBUG, and the layout of SimTK::StateImpl (inline in
 # its headers) depends on NDEBUG: a Release/RelWithDebInfo translation unit with -DNDEBUG

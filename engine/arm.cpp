@@ -53,6 +53,8 @@ void validateLink(const Link& l, int index) {
   if (p[2] > p[0] + p[1] + tol)
     fail(cat("inertia violates the triangle inequality (", p[2], " > ", p[0], " + ", p[1],
              ") of its principal moments"));
+  if (l.mass == 0 && I.cwiseAbs().maxCoeff() > 0)
+    fail("inertia must be zero when mass is 0, got " + str(I));
   if (!std::isfinite(l.damping) || l.damping < 0)
     fail(cat("damping must be finite and >= 0, got ", l.damping));
   if (!std::isfinite(l.coulombFriction) || l.coulombFriction < 0)
@@ -71,7 +73,7 @@ void ArmDescription::validate() const {
     throw std::invalid_argument(where + "gravity must be finite, got " + str(gravity));
   if (!endEffector.allFinite())
     throw std::invalid_argument(where + "endEffector must be finite, got " + str(endEffector));
-  if (links.back().mass + links.back().inertia.trace() <= 0)
+  if (links.back().mass <= 0)
     throw std::invalid_argument(cat("link ", dof(), " ('", links.back().name,
                                     "'): mass must be > 0 for the last link (a massless tip "
                                     "makes M(q) singular), got ",

@@ -356,7 +356,9 @@ SimulationResult simulate(const SystemDescription& plant, Controller& controller
     const double tNext = static_cast<double>(k + 1) / rate;
     std::string failure;
     try {
-      const auto status = integ->stepTo(tNext, tNext);
+      // After reinitialize() the first stepTo() only reports StartOfContinuousInterval.
+      auto status = integ->stepTo(tNext, tNext);
+      if (status == SimTK::Integrator::StartOfContinuousInterval) status = integ->stepTo(tNext, tNext);
       if (status == SimTK::Integrator::ReachedStepLimit)
         failure = cat("the integrator needed more than 20000 steps between ", atTime(t), " and t = ", num(tNext),
                       " s (the state is blowing up or the system is too stiff)");
