@@ -340,11 +340,13 @@ int sandboxLoad(lua_State* L) {
 // Lua's matcher backtracks: for each start position (1 if anchored by '^', else n+1), every
 // single-character item quantified by '*', '+' or '-' can take n+1 lengths, '?' two, and each
 // '%b' or back-reference '%1'..'%9' scans up to n characters; each combination costs at most the
-// pattern's length. So worst-case steps <= starts * (n+1)^(q+r) * 2^o * len(p). A plain find (or
-// a pattern without specials) is memchr + memcmp: n * len(p). Calls whose bound exceeds
-// kMaxPatternSteps (5e7, ~0.1 s) are refused; everything students plausibly write on short
-// strings passes (e.g. '(%w+)=(%w+)' over 300 bytes: 300 * 301^2 * 11 = 3e8 is refused, over
-// 100 bytes it is 1.1e7 and passes).
+// pattern's length m. So worst-case steps <= starts * (n+1)^(q+r) * 2^o * m. One refinement
+// keeps common patterns usable: a quantified item that ends the pattern (only ')' after it)
+// never backtracks (once reached, the match succeeds), so it adds at most n+1 steps in all
+// instead of a factor. A plain find (or a pattern without specials) is memchr + memcmp:
+// (n+1) * m. Calls whose bound exceeds kMaxPatternSteps (5e7, ~0.1 s) are refused. Examples:
+// '%s+' or '(%w+)' over any string passes (2(n+1) * m); '(%w+)=(%w+)' passes up to ~2 kB
+// (n^2 * 11); '.-.-.-.-b' over 1e6 bytes is refused (1e30).
 std::size_t skipSet(const char* p, std::size_t plen, std::size_t i) {
   std::size_t j = i + 1;
   if (j < plen && p[j] == '^') ++j;
@@ -362,6 +364,8 @@ double patternWorstCaseSteps(const char* p, std::size_t plen, std::size_t n, boo
   if (plain) return N * m;
   const bool anchored = canAnchor && plen > 0 && p[0] == '^';
   int q = 0, o = 0, r = 0;
+  int lastQuantifier = 0;       // 'q' or 'o' if the last item seen was quantified, else 0
+  std::size_t lastItemEnd = 0;  // where the last item (with its quantifier) ends
   std::size_t i = anchored ? 1 : 0;
   while (i < plen) {
     const char c = p[i];
@@ -370,23 +374,35 @@ double patternWorstCaseSteps(const char* p, std::size_t plen, std::size_t n, boo
     if (c == '%') {
       if (i + 1 >= plen) break;  // malformed: the matcher itself raises
       const char d = p[i + 1];
-      if (d == 'b') { ++r; i += 4; continue; }
-      if (d == 'f') { i += 2; if (i < plen && p[i] == '[') i = skipSet(p, plen, i); continue; }
-      if (d >= '0' && d <= '9') { ++r; i += 2; continue; }
+      if (d == 'b') { ++r; i += 4; lastQuantifier = 0; continue; }
+      if (d == 'f') {
+        i += 2;
+        if (i < plen && p[i] == '[') i = skipSet(p, plen, i);
+        lastQuantifier = 0;
+        continue;
+      }
+      if (d >= '0' && d <= '9') { ++r; i += 2; lastQuantifier = 0; continue; }
       end = i + 2;
     } else if (c == '[') {
       end = skipSet(p, plen, i);
     } else {
       end = i + 1;
     }
+    lastQuantifier = 0;
     if (end < plen) {
       const char k = p[end];
-      if (k == '*' || k == '+' || k == '-') { ++q; ++end; }
-      else if (k == '?') { ++o; ++end; }
+      if (k == '*' || k == '+' || k == '-') { ++q; ++end; lastQuantifier = 'q'; }
+      else if (k == '?') { ++o; ++end; lastQuantifier = 'o'; }
     }
-    i = end;
+    i = lastItemEnd = end;
   }
-  return (anchored ? 1.0 : N) * std::pow(N, q + r) * std::pow(2.0, o) * m;
+  double trailing = 0;
+  if (lastQuantifier != 0 &&
+      std::all_of(p + std::min(lastItemEnd, plen), p + plen, [](char c) { return c == ')'; })) {
+    (lastQuantifier == 'q' ? q : o) -= 1;
+    trailing = N;
+  }
+  return (anchored ? 1.0 : N) * std::pow(N, q + r) * std::pow(2.0, o) * m + trailing;
 }
 
 enum PatternFn { kFind = 0, kMatch = 1, kGmatch = 2, kGsub = 3 };
@@ -722,40 +738,61 @@ void copyAcross(lua_State* from, int idx, lua_State* to) {
 #endif
 }
 
-// True if every number in the value at idx (recursively through plain tables, vectors and
-// matrices) is finite. Raw access only: no metamethod runs.
-bool allFinite(lua_State* L, int idx, int depth) {
+// What exportResult checks before anything is copied back to the lab.
+enum class ResultCheck { Ok, NotFinite, TooLarge };
+constexpr std::size_t kMaxResultStringBytes = 1u << 20;  // all strings of one result together
+
+// Every number in the value at idx (recursively through plain tables, vectors and matrices) must
+// be finite, and its strings must not add up to more than kMaxResultStringBytes (a result of
+// tens of megabytes would land in the lab's state, which has no memory limit). Raw access
+// only: no metamethod runs.
+ResultCheck checkResult(lua_State* L, int idx, int depth, std::size_t& stringBytes) {
   idx = lua_absindex(L, idx);
   switch (lua_type(L, idx)) {
-    case LUA_TNUMBER: return lua_isinteger(L, idx) || std::isfinite(lua_tonumber(L, idx));
+    case LUA_TNUMBER:
+      return lua_isinteger(L, idx) || std::isfinite(lua_tonumber(L, idx)) ? ResultCheck::Ok
+                                                                         : ResultCheck::NotFinite;
+    case LUA_TSTRING:
+      stringBytes += lua_rawlen(L, idx);
+      return stringBytes > kMaxResultStringBytes ? ResultCheck::TooLarge : ResultCheck::Ok;
     case LUA_TTABLE: {
-      if (depth > kMaxCopyDepth || !lua_checkstack(L, 4)) return true;  // copy refuses it anyway
+      if (depth > kMaxCopyDepth || !lua_checkstack(L, 4)) return ResultCheck::Ok;  // copy refuses
       lua_pushnil(L);
       while (lua_next(L, idx)) {
-        if (!allFinite(L, -2, depth + 1) || !allFinite(L, -1, depth + 1)) {
+        ResultCheck c = checkResult(L, -2, depth + 1, stringBytes);
+        if (c == ResultCheck::Ok) c = checkResult(L, -1, depth + 1, stringBytes);
+        if (c != ResultCheck::Ok) {
           lua_pop(L, 2);
-          return false;
+          return c;
         }
         lua_pop(L, 1);
       }
-      return true;
+      return ResultCheck::Ok;
     }
 #ifndef OSCLAB_SANDBOX_NO_MATRICES
-    case LUA_TUSERDATA:
-      if (lua::isVector(L, idx)) return lua::checkVector(L, idx).allFinite();
-      if (lua::isMatrix(L, idx)) return lua::checkMatrix(L, idx).allFinite();
-      return true;
+    case LUA_TUSERDATA: {
+      bool finite = true;
+      if (lua::isVector(L, idx)) finite = lua::checkVector(L, idx).allFinite();
+      else if (lua::isMatrix(L, idx)) finite = lua::checkMatrix(L, idx).allFinite();
+      return finite ? ResultCheck::Ok : ResultCheck::NotFinite;
+    }
 #endif
-    default: return true;
+    default: return ResultCheck::Ok;
   }
 }
 
 // Protected in the student's state: [1] = lightuserdata(from), [2] = the result.
 int exportResult(lua_State* S) {
   auto* from = static_cast<lua_State*>(lua_touserdata(S, 1));
-  if (!allFinite(S, 2, 0)) {
+  std::size_t stringBytes = 0;
+  const ResultCheck check = checkResult(S, 2, 0, stringBytes);
+  if (check == ResultCheck::NotFinite) {
     markStop(S, Abort::BadResult,
              "bad result: the solution returned NaN or infinity where a finite number is needed");
+    raiseAbort(S, implOf(S));
+  }
+  if (check == ResultCheck::TooLarge) {
+    markStop(S, Abort::BadResult, "bad result: the solution returned more than 1 MiB of strings");
     raiseAbort(S, implOf(S));
   }
   copyAcross(S, 2, from);

@@ -259,9 +259,11 @@ TEST_CASE("only finite numbers cross back", "[sandbox]") {
   CHECK(lua_gettop(lab.L) == 0);
 }
 
-TEST_CASE("functions, coroutines and tables with metatables do not cross", "[sandbox]") {
+TEST_CASE("functions, coroutines, tables with metatables and huge strings do not cross",
+          "[sandbox]") {
   auto ret = GENERATE(as<std::string>{}, "print", "coroutine.create(print)",
-                      "setmetatable({}, {})");
+                      "setmetatable({}, {})", "string.rep('x', 3 << 20)",
+                      "{ string.rep('x', 1 << 19), string.rep('y', 1 << 19), 'z' }");
   Loaded s("return { f = function() return " + ret + " end }");
   LabState lab;
   auto e = errorOf([&] { s.state.call(lab.L, "f", 0); });
@@ -330,9 +332,17 @@ TEST_CASE("string patterns: ordinary uses pass, unbounded backtracking is refuse
     backtrack = function() return string.find(string.rep('a', 1e6), '.-.-.-.-b') end,
     gsub = function() return (string.gsub(string.rep('a', 1e5), '(a*)b', '')) end,
     plain = function() return string.find(string.rep('a', 1e6), string.rep('a', 5e5) .. 'b', 1, true) end,
+    trailing = function()
+      local long = string.rep('ab  ', 25000)
+      local _, spaces = long:gsub('%s+', ' ')
+      local k, v = (string.rep('k', 700) .. '=' .. string.rep('7', 700)):match('(%w+)=(%w+)')
+      return spaces + #k + #v
+    end,
+    anchoredEnd = function() return string.find(string.rep(' ', 1e5) .. 'x', '%s+$') end,
   })");
   CHECK(callNumbers(s.state, "ok", 0, 0) == 12 + 2 + 3 + 100001);
-  for (const char* fn : {"backtrack", "gsub", "plain"}) {
+  CHECK(callNumbers(s.state, "trailing", 0, 0) == 25000 + 1400);
+  for (const char* fn : {"backtrack", "gsub", "plain", "anchoredEnd"}) {
     auto e = errorOf([&] { callNumbers(s.state, fn, 0, 0); });
     CHECK(e.kind() == Kind::Forbidden);
     CHECK_THAT(e.what(), Catch::Contains("backtrack"));
