@@ -1,0 +1,185 @@
+// The plot functions from Lua (lua_bindings/wrap_plot.cpp): real runs of osclab.simulate drawn
+// to files checked by the format readers, the arm drawn from the plant's joint positions, the
+// options' errors, and a missing gnuplot giving nil and the reason.
+#include <catch2/catch.hpp>
+#include <cstdlib>
+#include <filesystem>
+
+#include "formats.hpp"
+#include "lua_bindings/osclab_lua.hpp"
+#include "plot/plot.hpp"
+
+extern "C" {
+#include <lauxlib.h>
+#include <lualib.h>
+}
+
+namespace fs = std::filesystem;
+using namespace osclab;
+using namespace osclab::test;
+using Catch::Matchers::Contains;
+using Catch::Matchers::StartsWith;
+
+namespace {
+
+/// A lab-like state with two finished runs: `ct` (computed torque) and `pd` (joint PD), both
+/// from q0 = (0.2, 1.6) to the set point (1, 0.8) on the two-link arm.
+class LuaFixture {
+ public:
+  explicit LuaFixture(const std::string& name) {
+    dir_ = fs::current_path() / "plot_test_output" / ("lua_" + name);
+    fs::remove_all(dir_);
+    fs::create_directories(dir_);
+    L = luaL_newstate();
+    luaL_openlibs(L);
+    osclab::lua::openOsclab(L);
+    lua_pop(L, 1);
+    osclab::lua::setOutputDirectory(L, dir_.string());
+    run(R"(
+      arm = osclab.two_link_arm{}
+      local target = osclab.set_point{ q = vec{ 1.0, 0.8 } }
+      ct = osclab.simulate{ plant = arm, controller = osclab.computed_torque{ kp = 100, kv = 20 },
+                            trajectory = target, q0 = vec{ 0.2, 1.6 }, duration = 1.0, rate = 200 }
+      pd = osclab.simulate{ plant = arm, controller = osclab.joint_pd{ kp = 60, kv = 6, gravity_compensation = true },
+                            trajectory = target, q0 = vec{ 0.2, 1.6 }, duration = 1.0, rate = 200,
+                            label = "joint PD" }
+    )");
+  }
+  ~LuaFixture() { lua_close(L); }
+
+  /// Runs a chunk; returns "" or the error message.
+  std::string run(const std::string& code) {
+    if (luaL_loadbuffer(L, code.data(), code.size(), "=test") != LUA_OK || lua_pcall(L, 0, 0, 0) != LUA_OK) {
+      std::string msg = lua_tostring(L, -1) ? lua_tostring(L, -1) : "?";
+      lua_pop(L, 1);
+      return msg;
+    }
+    return "";
+  }
+  /// Evaluates `return <expr>` and gives its first value as a string ("nil" for nil).
+  std::string eval(const std::string& expr) {
+    std::string code = "return " + expr;
+    if (luaL_loadbuffer(L, code.data(), code.size(), "=test") != LUA_OK || lua_pcall(L, 0, 2, 0) != LUA_OK) {
+      std::string msg = std::string("error: ") + (lua_tostring(L, -1) ? lua_tostring(L, -1) : "?");
+      lua_pop(L, 1);
+      return msg;
+    }
+    std::string out = lua_isnil(L, -2) ? "nil" : luaL_tolstring(L, -2, nullptr);
+    lua_settop(L, 0);
+    return out;
+  }
+  /// The second return value of `expr`, as a string.
+  std::string second(const std::string& expr) {
+    std::string code = "return select(2, " + expr + ")";
+    if (luaL_loadbuffer(L, code.data(), code.size(), "=test") != LUA_OK || lua_pcall(L, 0, 1, 0) != LUA_OK) {
+      lua_settop(L, 0);
+      return "error";
+    }
+    std::string out = lua_isnil(L, -1) ? "nil" : lua_tostring(L, -1);
+    lua_settop(L, 0);
+    return out;
+  }
+  const fs::path& dir() const { return dir_; }
+  lua_State* L = nullptr;
+
+ private:
+  fs::path dir_;
+};
+
+bool haveGnuplot() {
+  std::string why;
+  return !plot::findGnuplot({}, &why).empty();
+}
+
+}  // namespace
+
+TEST_CASE("plots of simulated runs from Lua land in the output folder as valid files", "[plot][lua][gnuplot]") {
+  if (!haveGnuplot()) {
+    WARN("gnuplot not installed: Lua image tests skipped");
+    return;
+  }
+  LuaFixture f("files");
+
+  std::string png = f.eval(R"(ct:plot{ "q", "q_d", title = "Computed torque: q against q_d", file = "q.png" })");
+  CHECK(png == (f.dir() / "q.png").string());
+  PngInfo info = readPng(slurp(png));
+  CHECK(info.valid);
+  CHECK(info.width == 900);
+
+  std::string svg = f.eval(R"(osclab.plot{ results = { ct, pd }, channel = "q", components = 2,
+                                           title = "q2 of two controllers", file = "cmp/q2.svg" })");
+  CHECK(svg == (f.dir() / "cmp" / "q2.svg").string());
+  std::string err, text = slurp(svg);
+  CHECK(xmlRoot(text, &err) == "svg");
+  INFO(err);
+  CHECK_THAT(text, Contains("joint PD"));            // the legend names the runs
+  CHECK_THAT(text, Contains("computed_torque"));
+
+  std::string xy = f.eval(R"(osclab.plot_xy{ results = { ct, pd }, target = vec{ math.cos(1) + math.cos(1.8),
+                                               math.sin(1) + math.sin(1.8) }, snapshots = 8,
+                                               title = "Tip paths", file = "xy.png", size = { 700, 700 } })");
+  info = readPng(slurp(xy));
+  CHECK(info.valid);
+  CHECK(info.width == 700);
+  CHECK(info.height == 700);
+
+  std::string pdf = f.eval(R"(ct:plot_xy{ target = { 0.3, 1.8 }, file = "xy.pdf" })");
+  CHECK(slurp(pdf).compare(0, 5, "%PDF-") == 0);
+
+  std::string gif = f.eval(R"(osclab.animate{ result = ct, frames = 9, file = "arm.gif" })");
+  CHECK(gifFrames(slurp(gif)) == 9);
+  CHECK(gifFrames(slurp(f.eval(R"(pd:animate{ frames = 4, file = "pd.gif" })"))) == 4);
+
+  std::string quick = f.eval(R"(osclab.plot_terminal{ results = { ct }, channel = "tau_cmd", title = "Quick look at tau",
+                                                     print = false, width = 80, height = 20 })");
+  CHECK_THAT(quick, Contains("Quick look at tau"));
+  CHECK_THAT(f.eval(R"(ct:plot_terminal{ "e", print = false })"), Contains("e[2]"));
+}
+
+TEST_CASE("plot options from Lua are checked, with errors naming the option and the line", "[plot][lua]") {
+  LuaFixture f("errors");
+  // Errors that come before gnuplot is looked for: the same with or without it.
+  CHECK_THAT(f.run("ct:plot{ 'q', file = 'q.png', colour = 'red' }"),
+             StartsWith("test:1:") && Contains("unknown option 'colour'") &&
+                 Contains("valid options: channel, channels, components, x, title, file, size"));
+  CHECK_THAT(f.run("osclab.plot_xy{ results = { ct }, snapshot = 3, file = 'xy.png' }"),
+             Contains("unknown option 'snapshot'; did you mean 'snapshots'?"));
+  CHECK_THAT(f.run("ct:plot{ 'q', file = 'q.bmp' }"),
+             Contains("unsupported extension '.bmp' (expected .png, .svg or .pdf)"));
+  CHECK_THAT(f.run("ct:plot{ file = 'q.png' }"), Contains("no channels to plot"));
+  CHECK_THAT(f.run("ct:plot{ 'qq', file = 'q.png' }"), Contains("has no channel 'qq' (it has: t, q"));
+  CHECK_THAT(f.run("ct:plot{ 'q' }"), Contains("missing option 'file'"));
+  CHECK_THAT(f.run("osclab.plot{ results = { ct, 3 }, channel = 'q', file = 'q.png' }"),
+             Contains("option 'results': item 2: Result expected, got number"));
+  CHECK_THAT(f.run("osclab.plot{ channel = 'q', file = 'q.png' }"), Contains("missing option 'results'"));
+  CHECK_THAT(f.run("osclab.animate{ result = ct, frames = 1, file = 'a.gif' }"),
+             Contains("option 'frames': a number of frames from 2 to 1000 expected, got 1"));
+  CHECK_THAT(f.run("osclab.animate{ result = ct, file = 'a.png' }"), Contains("unsupported extension '.png' (expected .gif)"));
+  CHECK_THAT(f.run("ct:plot_xy{ targets = { { 1 } }, file = 'xy.png' }"),
+             Contains("option 'targets': item 1: a point of 2 or 3 finite numbers expected, got 1 numbers"));
+  CHECK_THAT(f.run("ct:plot_xy{ 'x', file = 'xy.png' }"), Contains("give options by name"));
+  CHECK_THAT(f.run("ct:plot{ 'q', file = 'q.png', size = { 0, 10 } }"), Contains("option 'size'"));
+  CHECK_THAT(f.run("osclab.plot(ct)"), Contains("table of options expected, got Result"));
+  CHECK_THAT(f.run(R"(
+    local s = osclab.simulate{ plant = osclab.spring_mass_damper{}, controller = osclab.zero_torque{}, duration = 0.1 }
+    osclab.animate{ result = s, file = 'a.gif' })"),
+             Contains("only arms can be animated"));
+  // Nothing was written.
+  bool anyFile = false;
+  for (auto& e : fs::recursive_directory_iterator(f.dir())) anyFile |= e.is_regular_file();
+  CHECK_FALSE(anyFile);
+}
+
+TEST_CASE("without gnuplot a Lua plot returns nil and the reason, and the script goes on", "[plot][lua]") {
+  LuaFixture f("skipped");
+  ::setenv("OSCLAB_GNUPLOT", "/nonexistent/gnuplot", 1);
+  CHECK(f.eval("ct:plot{ 'q', file = 'q.png' }") == "nil");
+  CHECK_THAT(f.second("ct:plot{ 'q', file = 'q.png' }"),
+             StartsWith("skipped: gnuplot not found (install gnuplot-nox)"));
+  CHECK(f.eval("osclab.animate{ result = ct, file = 'a.gif' }") == "nil");
+  CHECK(f.eval("osclab.plot_terminal{ results = { ct }, channel = 'q' }") == "nil");
+  CHECK(f.run("ct:csv('run.csv')").empty());  // the CSV is still written
+  ::unsetenv("OSCLAB_GNUPLOT");
+  CHECK(fs::exists(f.dir() / "run.csv"));
+  CHECK_FALSE(fs::exists(f.dir() / "q.png"));
+}
