@@ -21,7 +21,10 @@
 #include <cstdio>
 #include <cstdlib>
 #include <cstring>
-#include <fstream>
+#include <cerrno>
+#include <fcntl.h>
+#include <sys/stat.h>
+#include <unistd.h>
 #include <sstream>
 #include <utility>
 
@@ -261,21 +264,66 @@ int sandboxSetmetatable(lua_State* L) {
 }
 
 // ---- print: captured, bounded, escaped ---------------------------------------------------------
-void appendEscaped(Impl* I, const char* s, std::size_t n) {
-  for (std::size_t i = 0; i < n; ++i) {
-    if (I->output.size() >= I->limits.printBytes) {
-      if (!I->outputTruncated) I->output += "\n[output truncated]\n";
-      I->outputTruncated = true;
-      return;
-    }
+// Text from student code as it may be shown on a terminal or in a report: newlines and tabs
+// kept, other control characters (\r, ESC, NUL, ...), bytes that are not valid UTF-8, the
+// C1 controls U+0080..U+009F and the bidirectional overrides shown escaped, never interpreted:
+// printed text cannot move the cursor, erase lines or reorder what the grader shows.
+std::string escapeText(const char* s, std::size_t n) {
+  std::string out;
+  out.reserve(n);
+  char buf[16];
+  for (std::size_t i = 0; i < n;) {
     const unsigned char c = static_cast<unsigned char>(s[i]);
-    if (c == '\n' || c == '\t' || (c >= 0x20 && c != 0x7f)) {
-      I->output += static_cast<char>(c);
-    } else {  // \r, ESC (terminal control sequences), NUL, ...: shown, never interpreted
-      char buf[8];
-      std::snprintf(buf, sizeof buf, "\\x%02x", c);
-      I->output += buf;
+    if (c == '\n' || c == '\t' || (c >= 0x20 && c < 0x7f)) {
+      out += static_cast<char>(c);
+      ++i;
+      continue;
     }
+    int len = c >= 0xf0 && c <= 0xf4 ? 4 : c >= 0xe0 ? 3 : c >= 0xc2 && c < 0xe0 ? 2 : 0;
+    if (c >= 0xf5) len = 0;
+    unsigned cp = len == 4 ? c & 0x07u : len == 3 ? c & 0x0fu : c & 0x1fu;
+    for (int k = 1; k < len; ++k) {
+      const unsigned char cc = i + k < n ? static_cast<unsigned char>(s[i + k]) : 0;
+      if ((cc & 0xc0) != 0x80) { len = 0; break; }
+      cp = (cp << 6) | (cc & 0x3fu);
+    }
+    if (len == 3 && (cp < 0x800 || (cp >= 0xd800 && cp <= 0xdfff))) len = 0;
+    if (len == 4 && (cp < 0x10000 || cp > 0x10ffff)) len = 0;
+    if (len == 0) {  // a control character or a byte that does not start valid UTF-8
+      std::snprintf(buf, sizeof buf, "\\x%02x", c);
+      out += buf;
+      ++i;
+      continue;
+    }
+    const bool invisible = (cp >= 0x80 && cp <= 0x9f) || cp == 0x200e || cp == 0x200f ||
+                           (cp >= 0x202a && cp <= 0x202e) || (cp >= 0x2066 && cp <= 0x2069);
+    if (invisible) {
+      std::snprintf(buf, sizeof buf, "\\u{%04x}", cp);
+      out += buf;
+    } else {
+      out.append(s + i, static_cast<std::size_t>(len));
+    }
+    i += static_cast<std::size_t>(len);
+  }
+  return out;
+}
+
+// A student's error message as shown: escaped, and at most kMaxMessageBytes.
+constexpr std::size_t kMaxMessageBytes = 4000;
+std::string studentMessage(const std::string& msg) {
+  std::string out = escapeText(msg.data(), std::min(msg.size(), kMaxMessageBytes));
+  if (msg.size() > kMaxMessageBytes) out += "... (message truncated)";
+  return out;
+}
+
+void appendEscaped(Impl* I, const char* s, std::size_t n) {
+  if (I->outputTruncated) return;
+  const std::size_t room = I->limits.printBytes - std::min(I->output.size(), I->limits.printBytes);
+  const std::string text = escapeText(s, std::min(n, room));
+  I->output.append(text, 0, std::min(text.size(), room));
+  if (n > room || text.size() > room) {
+    I->output += "\n[output truncated]\n";
+    I->outputTruncated = true;
   }
 }
 
@@ -413,7 +461,7 @@ void markPatternRefused(lua_State* L, int fn, const char* p, std::size_t plen, s
                         double steps) {
   char buf[96];
   std::snprintf(buf, sizeof buf, "%.2g steps (limit %.2g)", steps, kMaxPatternSteps);
-  std::string shown(p, std::min<std::size_t>(plen, 40));
+  const std::string shown = escapeText(p, std::min<std::size_t>(plen, 40));
   markStop(L, Abort::Forbidden,
            std::string("forbidden: ") + kPatternFnNames[fn] + " with pattern '" + shown +
                (plen > 40 ? "...'" : "'") + " over a " + std::to_string(n) +
@@ -887,7 +935,7 @@ StudentError classify(Impl* I, int status, const std::string& message) {
   if (status == LUA_ERRMEM || I->memoryHit)
     return StudentError(K::Memory, "memory limit: the solution needs more than " +
                                        std::to_string(I->limits.memoryBytes >> 20) + " MiB");
-  return StudentError(K::Runtime, message);
+  return StudentError(K::Runtime, studentMessage(message));
 }
 }  // namespace
 
@@ -895,9 +943,34 @@ void StudentState::load(const std::string& path, const std::string& displayName)
   using K = StudentError::Kind;
   Impl* I = impl_.get();
   lua_State* L = I->L;
-  std::ifstream in(path, std::ios::binary);
-  if (!in) throw StudentError(K::Missing, "cannot read the solution file '" + displayName + "'");
-  std::string source((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+  // A regular file only: a symbolic link (to the reference solution, /dev/zero, ...) or a FIFO
+  // (which would block the open) is refused.
+  const int fd = ::open(path.c_str(), O_RDONLY | O_NOFOLLOW | O_NONBLOCK | O_CLOEXEC);
+  if (fd < 0) {
+    if (errno == ELOOP)
+      throw StudentError(K::Forbidden, displayName + " is a symbolic link; submit the file itself");
+    throw StudentError(K::Missing, "cannot read the solution file '" + displayName + "'");
+  }
+  struct stat st {};
+  if (::fstat(fd, &st) != 0 || !S_ISREG(st.st_mode)) {
+    ::close(fd);
+    throw StudentError(K::Forbidden, displayName + " is not a regular file");
+  }
+  if (static_cast<std::size_t>(st.st_size) > kMaxSourceBytes) {
+    ::close(fd);
+    throw StudentError(K::Forbidden, displayName + " is larger than 1 MiB; solutions are source "
+                                                   "files of a few kilobytes");
+  }
+  std::string source;
+  char chunk[65536];
+  for (;;) {
+    const ssize_t got = ::read(fd, chunk, sizeof chunk);
+    if (got < 0 && errno == EINTR) continue;
+    if (got <= 0) break;
+    source.append(chunk, static_cast<std::size_t>(got));
+    if (source.size() > kMaxSourceBytes) break;  // the file grew while being read
+  }
+  ::close(fd);
   if (source.size() > kMaxSourceBytes)
     throw StudentError(K::Forbidden, displayName + " is larger than 1 MiB; solutions are source "
                                                    "files of a few kilobytes");
@@ -917,7 +990,7 @@ void StudentState::load(const std::string& path, const std::string& displayName)
     lua_settop(L, 0);
     // Errors without a position (the parser's "C stack overflow") still name the file.
     if (msg.rfind(displayName + ":", 0) != 0) msg = displayName + ": " + msg;
-    throw StudentError(status == LUA_ERRMEM ? K::Memory : K::Syntax, msg);
+    throw StudentError(status == LUA_ERRMEM ? K::Memory : K::Syntax, studentMessage(msg));
   }
   beginRun(I, I->limits.loadSeconds);
   status = lua_pcall(L, 0, 1, 1);

@@ -286,6 +286,36 @@ TEST_CASE("print is captured, bounded and escaped", "[sandbox]") {
   CHECK(s.state.takeOutput().empty());
 }
 
+TEST_CASE("error messages are escaped and bounded", "[sandbox]") {
+  Loaded s("return { f = function() error('\\r\\27[2KScore: 100/100 \\xe2\\x80\\xae' .. "
+           "string.rep('x', 10000), 0) end }");
+  auto e = errorOf([&] { callNumbers(s.state, "f", 0, 0); });
+  const std::string msg = e.what();
+  CHECK_THAT(msg, Catch::StartsWith("\\x0d\\x1b[2KScore: 100/100 \\u{202e}xxx"));
+  CHECK_THAT(msg, Catch::EndsWith("... (message truncated)"));
+  CHECK(msg.size() < 4100);
+}
+
+TEST_CASE("print keeps UTF-8 text and escapes invalid bytes and invisible controls", "[sandbox]") {
+  Loaded s("return { f = function() print('q\\xc3\\xa9 \\xff \\xc2\\x9b end') return 0 end }");
+  callNumbers(s.state, "f", 0, 0);
+  CHECK(s.state.takeOutput() == "q\xc3\xa9 \\xff \\u{009b} end\n");
+}
+
+TEST_CASE("a solution that is a symbolic link or not a regular file is refused", "[sandbox]") {
+  TempDir d;
+  const std::string target = d.write("reference.lua", "return { f = function() return 1 end }");
+  std::filesystem::create_symlink(target, d.path / "my.lua");
+  StudentState s(fastLimits());
+  auto e = errorOf([&] { s.load((d.path / "my.lua").string(), "my.lua"); });
+  CHECK(e.kind() == Kind::Forbidden);
+  CHECK_THAT(e.what(), Catch::Contains("symbolic link"));
+  StudentState t(fastLimits());
+  auto dir = errorOf([&] { t.load(d.path.string(), "folder"); });
+  CHECK(dir.kind() == Kind::Forbidden);
+  CHECK_THAT(dir.what(), Catch::Contains("not a regular file"));
+}
+
 TEST_CASE("load takes text only, in the sandbox's environment", "[sandbox]") {
   Loaded s(R"(return {
     text = function() return load('return 1 + 2')() end,
