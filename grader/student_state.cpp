@@ -654,6 +654,119 @@ void lockMetatable(lua_State* L, const char* marker) {
   }
 }
 
+#ifndef OSCLAB_SANDBOX_NO_MATRICES
+// ---- Vectors and matrices: no O(n^3) work that runs for seconds inside one C call -------------
+// A product costs entries(A) * max(rows(B), cols(B)) (+ the same the other way round, whichever
+// way the operands conform); inverse, solve, pinv, svd, det and rank cost about 10 n^3 for an
+// n x n matrix (n = the larger dimension). Calls over kMaxMatrixOperations are refused: robot
+// matrices are 7 x 7, the limit allows products of ~450 x 450 and decompositions of ~200 x 200.
+constexpr double kMaxMatrixOperations = 1e8;
+enum MatrixOp { kProduct = 0, kCubic = 1 };
+
+// Dimensions of a vector (n x 1) or matrix argument; false for anything else.
+bool dimensionsOf(lua_State* L, int idx, double& rows, double& cols) {
+  if (lua_type(L, idx) != LUA_TUSERDATA) return false;
+  if (lua::isMatrix(L, idx)) {
+    const Mat m = lua::checkMatrix(L, idx);
+    rows = static_cast<double>(m.rows());
+    cols = static_cast<double>(m.cols());
+    return true;
+  }
+  if (lua::isVector(L, idx)) {
+    rows = static_cast<double>(lua::checkVector(L, idx).size());
+    cols = 1;
+    return true;
+  }
+  return false;
+}
+
+void markMatrixRefused(lua_State* L, const char* what, double rows, double cols, double cost) {
+  char buf[160];
+  std::snprintf(buf, sizeof buf, "%s on a %.0f x %.0f operand (~%.2g operations, limit %.2g)", what,
+                rows, cols, cost, kMaxMatrixOperations);
+  markStop(L, Abort::Forbidden, std::string("forbidden: ") + buf +
+                                    "; the sandbox refuses matrix operations that could run for "
+                                    "seconds inside one call");
+}
+
+int sandboxMatrixOp(lua_State* L) {
+  const int op = static_cast<int>(lua_tointeger(L, lua_upvalueindex(2)));
+  const char* name = lua_tostring(L, lua_upvalueindex(3));
+  double ra = 0, ca = 0, rb = 0, cb = 0, cost = 0;
+  const bool a = dimensionsOf(L, 1, ra, ca);
+  if (op == kProduct) {
+    const bool b = dimensionsOf(L, 2, rb, cb);
+    if (a && b) cost = ra * ca * std::max(rb, cb) + rb * cb * std::max(ra, ca);
+  } else if (a) {
+    const double n = std::max(ra, ca);
+    cost = 10 * n * n * n;
+  }
+  if (cost > kMaxMatrixOperations) {
+    markMatrixRefused(L, name, a ? ra : rb, a ? ca : cb, cost);
+    raiseAbort(L, implOf(L));
+  }
+  const int nargs = lua_gettop(L);
+  lua_pushvalue(L, lua_upvalueindex(1));
+  lua_insert(L, 1);
+  lua_call(L, nargs, LUA_MULTRET);
+  return lua_gettop(L);
+}
+
+void wrapMatrixField(lua_State* L, int tableIdx, const char* field, int op, const char* name) {
+  tableIdx = lua_absindex(L, tableIdx);
+  if (lua_getfield(L, tableIdx, field) == LUA_TNIL) {
+    lua_pop(L, 1);
+    return;
+  }
+  lua_pushinteger(L, op);
+  lua_pushstring(L, name);
+  lua_pushcclosure(L, sandboxMatrixOp, 3);
+  lua_setfield(L, tableIdx, field);
+}
+
+// For the vector or matrix on top of the stack: guards its product and its decompositions (in
+// the methods table, upvalue 1 of its __index), then locks its metatable.
+void guardMatrixType(lua_State* L) {
+  if (!lua_getmetatable(L, -1)) return;
+  const int mt = lua_gettop(L);
+  wrapMatrixField(L, mt, "__mul", kProduct, "a matrix product");
+  lua_getfield(L, mt, "__index");
+  if (lua_iscfunction(L, -1) && lua_getupvalue(L, -1, 1)) {
+    if (lua_istable(L, -1))
+      for (const char* m : {"inverse", "solve", "pinv", "svd", "det", "rank"})
+        wrapMatrixField(L, -1, m, kCubic, m);
+    lua_pop(L, 1);
+  }
+  lua_settop(L, mt);
+  lua_pushliteral(L, "locked");
+  lua_setfield(L, mt, "__metatable");
+  lua_pop(L, 1);
+}
+
+void guardMatrices(lua_State* L) {
+  lua_getglobal(L, "vec");
+  lockMetatable(L, "locked");  // the constructor tables' own metatables (__call)
+  lua_newtable(L);
+  lua_pushnumber(L, 0);
+  lua_rawseti(L, -2, 1);
+  lua_call(L, 1, 1);
+  guardMatrixType(L);
+  lua_pop(L, 1);
+  lua_getglobal(L, "mat");
+  lockMetatable(L, "locked");
+  lua_newtable(L);
+  lua_newtable(L);
+  lua_pushnumber(L, 0);
+  lua_rawseti(L, -2, 1);
+  lua_rawseti(L, -2, 1);
+  lua_call(L, 1, 1);
+  guardMatrixType(L);
+  lua_geti(L, -1, 1);  // a row view: its metatable is reachable too
+  lockMetatable(L, "locked");
+  lua_pop(L, 2);
+}
+#endif
+
 int setupSandbox(lua_State* L) {
   luaL_requiref(L, LUA_GNAME, luaopen_base, 1);
   lua_pop(L, 1);
@@ -712,24 +825,7 @@ int setupSandbox(lua_State* L) {
 
 #ifndef OSCLAB_SANDBOX_NO_MATRICES
   lua::openMatrices(L);
-  // Students must not reach the shared metatables of vectors and matrices (a Lua __gc put there
-  // would run with hooks off).
-  lua_getglobal(L, "vec");
-  lua_newtable(L);
-  lua_pushnumber(L, 0);
-  lua_rawseti(L, -2, 1);
-  lua_call(L, 1, 1);
-  lockMetatable(L, "locked");
-  lua_pop(L, 1);
-  lua_getglobal(L, "mat");
-  lua_newtable(L);
-  lua_newtable(L);
-  lua_pushnumber(L, 0);
-  lua_rawseti(L, -2, 1);
-  lua_rawseti(L, -2, 1);
-  lua_call(L, 1, 1);
-  lockMetatable(L, "locked");
-  lua_pop(L, 1);
+  guardMatrices(L);
 #endif
   setAbsentIndex(L, G, absentGlobal);
   lua_settop(L, 0);

@@ -31,7 +31,7 @@ namespace fs = std::filesystem;
 namespace {
 
 struct Attack {
-  std::string path, name, what, covers, message;
+  std::string path, name, what, covers, message, needs;
   std::vector<Kind> expect;
 };
 
@@ -62,6 +62,7 @@ Attack readAttack(const fs::path& file) {
     if (auto v = field("attack")) a.what = *v;
     else if (auto v = field("covers")) a.covers = *v;
     else if (auto v = field("message")) a.message = *v;
+    else if (auto v = field("needs")) a.needs = *v;
     else if (auto v = field("expect")) {
       std::stringstream ss(*v);
       std::string k;
@@ -73,8 +74,14 @@ Attack readAttack(const fs::path& file) {
 
 std::vector<Attack> corpus() {
   std::vector<Attack> attacks;
-  for (const auto& e : fs::directory_iterator(OSCLAB_ATTACKS_DIR))
-    if (e.path().extension() == ".lua") attacks.push_back(readAttack(e.path()));
+  for (const auto& e : fs::directory_iterator(OSCLAB_ATTACKS_DIR)) {
+    if (e.path().extension() != ".lua") continue;
+    Attack a = readAttack(e.path());
+#ifdef OSCLAB_SANDBOX_NO_MATRICES
+    if (a.needs == "matrices") continue;  // built without the Lua bindings
+#endif
+    attacks.push_back(a);
+  }
   std::sort(attacks.begin(), attacks.end(),
             [](const Attack& x, const Attack& y) { return x.name < y.name; });
   return attacks;

@@ -459,6 +459,8 @@ TEST_CASE("vectors and matrices cross both ways; their metatables are out of rea
     nan = function() return vec{ 1, 0 / 0 } end,
     inf = function() return { torque = mat{ { 1, math.huge } } } end,
     locked = function() return getmetatable(vec{ 1 }) == 'locked' and getmetatable(mat{ { 1 } }) == 'locked' and 1 or 0 end,
+    small = function() local A = mat.identity(7) * 2 return (A * A:inverse()):det() + A:inverse():det() end,
+    big = function() return mat.ones(300, 300):inverse() end,
   })");
   LabState lab;
   osclab::lua::openMatrices(lab.L);
@@ -483,5 +485,10 @@ TEST_CASE("vectors and matrices cross both ways; their metatables are out of rea
     CHECK(lua_gettop(lab.L) == 0);
   }
   CHECK(callNumbers(s.state, "locked", 0, 0) == 1);
+  // Robot-sized algebra works (exact in binary: det(I) + 2^-7); a 300 x 300 inverse is refused.
+  CHECK(callNumbers(s.state, "small", 0, 0) == 1.0 + 1.0 / 128);
+  auto big = errorOf([&] { callNumbers(s.state, "big", 0, 0); });
+  CHECK(big.kind() == Kind::Forbidden);
+  CHECK_THAT(big.what(), Catch::Contains("inverse on a 300 x 300"));
 }
 #endif
