@@ -263,6 +263,12 @@ ProcessOutcome runProcess(const std::string& executable, const std::vector<std::
       }
     }
     pid_t w = ::waitpid(pid, &status, WNOHANG);
+    if (w < 0 && errno == ECHILD) {
+      // Reaped elsewhere (SIGCHLD ignored by the host program): the exit code is lost, and
+      // render() judges by the output file instead.
+      w = pid;
+      status = 0;
+    }
     if (w == pid) {
       exited = true;
       if (open == 0) break;

@@ -237,6 +237,9 @@ PlotResult plotTimeSeries(const TimeSeriesSpec& spec, const Output& output,
   const bool manyRuns = runs.size() > 1;
   std::ostringstream body;
   body << "set grid lc rgb '#d0d0d0'\nset border lc rgb '#404040'\n";
+  // Time axis tight to the run; a margin above and below so that a constant q_d at the extreme
+  // of the data is not hidden under the border.
+  body << "set autoscale xfix\nset autoscale yfix\nset offsets 0, 0, graph 0.06, graph 0.06\n";
   auto styleIndex = [&](size_t run, size_t ci) {
     return static_cast<int>(run * spec.channels.size() + ci + 1);
   };
@@ -266,16 +269,31 @@ PlotResult plotTimeSeries(const TimeSeriesSpec& spec, const Output& output,
   job.defaultHeight = std::max(400, 60 + 260 * n);
   job.defaultLines = std::max(24, 4 + 16 * n);
 
+  auto legendTitle = [&](size_t r, int ci, const std::string& compSuffix) {
+    const std::string& name = spec.channels[ci];
+    return !manyRuns ? name + compSuffix
+           : spec.channels.size() == 1 ? runs[r]->label
+                                       : runs[r]->label + ": " + name + compSuffix;
+  };
+  size_t longestTitle = 0;
+  for (size_t r = 0; r < runs.size(); ++r)
+    for (size_t ci = 0; ci < spec.channels.size(); ++ci)
+      longestTitle = std::max(longestTitle, legendTitle(r, static_cast<int>(ci), cat("[", maxWidth, "]")).size());
+
   const std::string xLabel = axisLabel(spec.x, requireChannel(*runs[0], spec.x, what).unit);
   if (n > 1) {
     body << "set multiplot layout " << n << ",1";
     if (!spec.title.empty()) body << " title " << gnuplotQuote(spec.title);
     body << "\n";
-    // Same left/right margins in every panel so the time axes line up.
-    body << "set lmargin 12\nset rmargin 4\n";
   } else if (!spec.title.empty()) {
     body << "set title " << gnuplotQuote(spec.title) << "\n";
   }
+  // The legend right of the plot, never over the data; the same margins in every panel so that
+  // the time axes line up (margins in character widths).
+  // (Proportional fonts average about 0.8 character widths per character; the terminal's are exact.)
+  const double legendChars = output.terminal ? longestTitle + 12.0 : 0.8 * longestTitle + 8.0;
+  body << "set lmargin 12\nset rmargin " << std::lround(std::min(legendChars, 60.0)) << "\n";
+  body << "set key outside right top vertical Left reverse samplen 3 spacing 1.1\n";
   for (int p = 0; p < n; ++p) {
     const Panel& panel = panels[p];
     std::vector<std::string> names;
@@ -283,17 +301,17 @@ PlotResult plotTimeSeries(const TimeSeriesSpec& spec, const Output& output,
       if (widths[ci] >= panel.component) names.push_back(spec.channels[ci]);
     std::string compSuffix = panel.group->width > 1 ? cat("[", panel.component, "]") : "";
     std::string yName = join(names, ", ") + compSuffix;
-    body << "set ylabel " << gnuplotQuote(axisLabel(yName, panel.group->unit)) << "\n";
+    if (output.terminal)  // the dumb terminal cannot rotate text: the label goes above the axis
+      body << "set ylabel ''\nset label 1 " << gnuplotQuote(axisLabel(yName, panel.group->unit))
+           << " at graph 0, graph 1 left offset -2, 1\n";
+    else
+      body << "set ylabel " << gnuplotQuote(axisLabel(yName, panel.group->unit)) << "\n";
     body << "set xlabel " << gnuplotQuote(p == n - 1 ? xLabel : "") << "\n";
-    body << "set key top right box opaque samplen 3 spacing 1.1\n";
     std::vector<std::string> curves;
     for (size_t r = 0; r < runs.size(); ++r)
       for (int ci : panel.group->channels) {
         if (widths[ci] < panel.component) continue;
-        const std::string& name = spec.channels[ci];
-        std::string title = !manyRuns ? name + compSuffix
-                            : spec.channels.size() == 1 ? runs[r]->label
-                                                        : runs[r]->label + ": " + name + compSuffix;
+        std::string title = legendTitle(r, ci, compSuffix);
         curves.push_back(cat(dataRef(static_cast<int>(r)), " using 1:", firstColumn[ci] + panel.component - 1,
                              " with lines lt ", styleIndex(r, ci), " title ", gnuplotQuote(title)));
       }

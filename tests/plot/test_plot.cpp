@@ -263,6 +263,7 @@ TEST_CASE("the terminal plot returns gnuplot's text, title and legend included",
   TimeSeriesSpec spec{{{"pd", &r}}, {"q", "q_d"}, {1}, "t", "it's `q1` @home"};
   PlotResult res = plotTimeSeries(spec, Output::toTerminal(90, 25));
   REQUIRE(res.written());
+  std::ofstream(freshDir("terminal") / "q1.txt") << res.text;  // to look at
   CHECK(res.path.empty());
   CHECK_THAT(res.text, Contains("it's `q1` @home"));  // quotes and backquotes shown literally
   CHECK_THAT(res.text, Contains("q_d"));
