@@ -331,3 +331,17 @@ TEST_CASE("the arm animation is a GIF with one frame per snapshot", "[plot][gnup
   int frames = gifFrames(slurp(gif.path));
   CHECK(frames == 12);
 }
+
+TEST_CASE("a host program that ignores SIGCHLD still gets its plots", "[plot][gnuplot]") {
+  if (!haveGnuplot()) {
+    WARN("gnuplot not installed: test skipped");
+    return;
+  }
+  Recording r = syntheticRun(0.5);
+  TimeSeriesSpec spec{{{"pd", &r}}, {"q"}, {}, "t", "reaped elsewhere"};
+  auto previous = ::signal(SIGCHLD, SIG_IGN);  // children are reaped by the kernel: no exit code
+  PlotResult res = plotTimeSeries(spec, Output::toTerminal());
+  ::signal(SIGCHLD, previous);
+  REQUIRE(res.written());
+  CHECK_THAT(res.text, Contains("reaped elsewhere"));
+}
