@@ -14,7 +14,7 @@ end
 
 --- N^T = I - J^T Jbar^T: torques N^T tau0 cause no task acceleration (n x n).
 function M.null_space_projector(J, Jbar)
-  local n = J:size(2)
+  local _, n = J:size()    -- rows, columns
   return mat.identity(n) - J:transpose() * Jbar:transpose()
 end
 

@@ -2,7 +2,7 @@
 -- Copy this file, fill in the four functions, and run
 --   osclab labs/08_redundancy.lua --solution my08.lua
 -- Matrices: A * B, A:transpose(), A:inverse(), A:solve(B) (= A^-1 B), mat.identity(n),
--- A:size(1) / A:size(2) (rows / columns); vectors: a:cmul(b) (element-wise product).
+-- A:size() (rows, columns); vectors: a:cmul(b) (element-wise product).
 local M = {}
 
 --- Task-space inertia of a (possibly redundant) arm: Lambda = (J M^-1 J^T)^-1.
