@@ -352,8 +352,9 @@ PlotResult render(const Job& job, const Output& output, const GnuplotSettings& s
     if (!hasTerminal(terminalsOf(gnuplot, timeout), "pdfcairo"))
       throw PlotError(cat("plot file '", output.file, "': this gnuplot (", gnuplot,
                           ") has no pdfcairo terminal, which .pdf needs (use .png or .svg)"));
-    script << "set terminal pdfcairo size " << w / 100.0 << "in," << h / 100.0
-           << "in noenhanced font 'Sans,8'\n";
+    // 150 px per inch: an 800 px plot is 5.3 in wide, about a page column with 9 pt text.
+    script << "set terminal pdfcairo size " << w / 150.0 << "in," << h / 150.0
+           << "in noenhanced font 'Sans,9' linewidth 1.2\n";
   } else if (ext == ".gif") {
     if (!hasTerminal(terminalsOf(gnuplot, timeout), "gif"))
       throw PlotError(cat("animation file '", output.file, "': this gnuplot (", gnuplot,

@@ -54,7 +54,7 @@ std::string findGnuplot(const GnuplotSettings& settings, std::string* whyNot);
 struct Output {
   std::string file;       // destination path; ignored when terminal is true
   bool terminal = false;
-  int width = 0;          // pixels for images (PDF: 100 px per inch), characters for terminal; 0: default
+  int width = 0;          // pixels for images (PDF: 150 px per inch), characters for terminal; 0: default
   int height = 0;         // pixels / lines; 0: default (grows with the number of panels)
 
   static Output toFile(std::string path, int width = 0, int height = 0) {
