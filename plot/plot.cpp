@@ -348,6 +348,7 @@ PlotResult plotXY(const XYSpec& spec, const Output& output, const GnuplotSetting
   };
 
   std::string xUnit, yUnit;
+  std::vector<Vec3> targets = spec.targets;  // and the runs' constant desired positions
   for (size_t ri = 0; ri < spec.runs.size(); ++ri) {
     const XYRun& xy = spec.runs[ri];
     const Run& run = xy.run;
@@ -389,10 +390,20 @@ PlotResult plotXY(const XYSpec& spec, const Output& output, const GnuplotSetting
       curves.push_back(cat(dataRef(b), " using 1:2 with points pt 5 ps 1.6 lc rgb '#000000' notitle"));
     }
 
-    // The desired path, dashed, where there is one.
+    // The desired path, dashed, where there is one. A constant one (a set point) is a target.
     if (!spec.desired.empty()) {
       for (const Channel& c : run.recording->channels())
         if (c.name == spec.desired && c.width >= 2) {
+          Box extent;
+          for (int k = 0; k < rowsOf(c); ++k) extent.add(c.data[k * c.width], c.data[k * c.width + 1]);
+          if (extent.empty()) continue;
+          if (extent.xmax - extent.xmin <= 1e-12 && extent.ymax - extent.ymin <= 1e-12) {
+            Vec3 p(extent.xmin, extent.ymin, 0);
+            bool known = std::any_of(targets.begin(), targets.end(),
+                                     [&](const Vec3& t) { return (t - p).head<2>().norm() <= 1e-9; });
+            if (!known) targets.push_back(p);
+            continue;
+          }
           int d = addData(pathData(c));
           body << lineType(nextStyle, faded(colour, 0.6), kDashes[1], 1.5);
           curves.push_back(cat(dataRef(d), " using 1:2 with lines lt ", nextStyle++, " title ",
@@ -409,11 +420,11 @@ PlotResult plotXY(const XYSpec& spec, const Output& output, const GnuplotSetting
     curves.push_back(cat(dataRef(d), " using 1:2 with lines lt ", nextStyle++, " title ",
                          gnuplotQuote(manyRuns ? run.label : "tip path (" + spec.path + ")")));
   }
-  if (!spec.targets.empty()) {
-    int d = addData(targetData(spec.targets));
-    for (const Vec3& p : spec.targets) box.add(p.x(), p.y());
+  if (!targets.empty()) {
+    int d = addData(targetData(targets));
+    for (const Vec3& p : targets) box.add(p.x(), p.y());
     curves.push_back(cat(dataRef(d), " using 1:2 with points pt 2 ps 2.5 lw 3 lc rgb '#C00000' title ",
-                         gnuplotQuote(spec.targets.size() == 1 ? "target" : "targets")));
+                         gnuplotQuote(targets.size() == 1 ? "target" : "targets")));
   }
   body << box.ranges(0.2);
   if (!spec.title.empty()) body << "set title " << gnuplotQuote(spec.title) << "\n";

@@ -110,8 +110,9 @@ struct XYRun {
 
 /// The stroboscope picture: the tip's path in the plane (from channel `path`, components 1 and
 /// 2), the arm at its snapshots (links as lines, joints as circles, fading in from light to
-/// dark with time), the desired path dashed if the run recorded `desired`, the targets marked
-/// with crosses, with equal scaling on both axes. Several runs overlay in different colours.
+/// dark with time), the desired path dashed if the run recorded `desired` (a constant one, a
+/// set point, is marked as a target instead), the targets marked with crosses, with equal
+/// scaling on both axes. Several runs overlay in different colours.
 struct XYSpec {
   std::vector<XYRun> runs;
   std::vector<Vec3> targets;     // marked with a cross (x, y used)

@@ -316,6 +316,13 @@ TEST_CASE("the XY stroboscope picture and an overlay of runs", "[plot][gnuplot]"
   REQUIRE(text.written());
   CHECK_THAT(text.text, Contains("Tip path and arm"));
   CHECK_THAT(text.text, Contains("target"));
+
+  // A constant x_d (a set point) is marked as the target, not drawn as a path.
+  spec.targets.clear();
+  text = plotXY(spec, Output::toTerminal(100, 50));
+  REQUIRE(text.written());
+  CHECK_THAT(text.text, Contains("target"));
+  CHECK_THAT(text.text, !Contains("desired path"));
 }
 
 TEST_CASE("the arm animation is a GIF with one frame per snapshot", "[plot][gnuplot]") {
