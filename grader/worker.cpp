@@ -221,7 +221,7 @@ void prepareChild(int writeFd, const WorkerLimits& limits, std::size_t inherited
   ::sigprocmask(SIG_SETMASK, &none, nullptr);
 
   setLimit(RLIMIT_CORE, 0, 0);
-  setLimit(RLIMIT_FSIZE, 0, 0);
+  setLimit(RLIMIT_FSIZE, static_cast<rlim_t>(limits.maxFileBytes), static_cast<rlim_t>(limits.maxFileBytes));
   setLimit(RLIMIT_NOFILE, static_cast<rlim_t>(limits.maxOpenFiles),
            static_cast<rlim_t>(limits.maxOpenFiles));
   if (limits.cpuSeconds > 0) {
@@ -407,7 +407,8 @@ WorkerOutcome runIsolated(const std::function<std::string()>& job, const WorkerL
       break;
     case kTagStudent:
       out.status = WorkerOutcome::Status::Failed;
-      out.studentError = static_cast<StudentError::Kind>(buffer[5]);
+      if (buffer[5] >= 0 && buffer[5] <= static_cast<char>(StudentError::Kind::Missing))
+        out.studentError = static_cast<StudentError::Kind>(buffer[5]);
       out.message = std::move(body);
       break;
     case kTagTooLarge:

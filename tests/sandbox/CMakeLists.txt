@@ -25,3 +25,19 @@ catch_discover_tests(test_sandbox)
 
 add_executable(bench_sandbox bench_sandbox.cpp)
 target_link_libraries(bench_sandbox PRIVATE ${sandbox_lib} PkgConfig::LUA osclab_warnings)
+
+# End to end through the command: `osclab grade` on every attack against a fixture lab. Only
+# when the executable is part of the build.
+if(TARGET osclab)
+  find_package(nlohmann_json 3 QUIET)
+  add_executable(test_sandbox_grade test_grade_attacks.cpp)
+  target_link_libraries(test_sandbox_grade PRIVATE osclab_test_main osclab_warnings)
+  if(nlohmann_json_FOUND)
+    target_link_libraries(test_sandbox_grade PRIVATE nlohmann_json::nlohmann_json)
+  endif()
+  target_compile_definitions(test_sandbox_grade PRIVATE
+    OSCLAB_EXE="$<TARGET_FILE:osclab>"
+    OSCLAB_SANDBOX_TESTS_DIR="${CMAKE_CURRENT_SOURCE_DIR}")
+  add_dependencies(test_sandbox_grade osclab)
+  catch_discover_tests(test_sandbox_grade)
+endif()

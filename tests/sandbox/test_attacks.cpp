@@ -54,17 +54,15 @@ Attack readAttack(const fs::path& file) {
   std::ifstream in(file, std::ios::binary);
   std::string line;
   while (std::getline(in, line)) {
-    auto field = [&](const char* key) -> std::string* {
-      static std::string none;
-      const std::string prefix = std::string("-- ") + key + ": ";
-      return line.rfind(prefix, 0) == 0 ? &(none = line.substr(prefix.size())) : nullptr;
-    };
-    if (auto v = field("attack")) a.what = *v;
-    else if (auto v = field("covers")) a.covers = *v;
-    else if (auto v = field("message")) a.message = *v;
-    else if (auto v = field("needs")) a.needs = *v;
-    else if (auto v = field("expect")) {
-      std::stringstream ss(*v);
+    const auto colon = line.find(": ");
+    if (line.rfind("-- ", 0) != 0 || colon == std::string::npos) continue;
+    const std::string key = line.substr(3, colon - 3), value = line.substr(colon + 2);
+    if (key == "attack") a.what = value;
+    else if (key == "covers") a.covers = value;
+    else if (key == "message") a.message = value;
+    else if (key == "needs") a.needs = value;
+    else if (key == "expect") {
+      std::stringstream ss(value);
       std::string k;
       while (std::getline(ss, k, '|')) a.expect.push_back(kindFromName(k));
     }

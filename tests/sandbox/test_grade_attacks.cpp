@@ -1,0 +1,127 @@
+// End to end: `osclab grade` on every attack of the corpus against a small fixture lab
+// (fixture/attack_lab.lua, whose one function is run(a, b) = a + b). Each must finish (no hang:
+// an outer `timeout` would say 124), write results.json, give zero points, say what stopped the
+// attack, and write nothing outside its output folder. The reference solution must get full
+// marks, so zero points mean something.
+#include <catch2/catch.hpp>
+
+#include <algorithm>
+#include <cstdlib>
+#include <filesystem>
+#include <fstream>
+#include <set>
+#include <sys/wait.h>
+#include <unistd.h>
+
+#include <nlohmann/json.hpp>
+
+namespace fs = std::filesystem;
+using nlohmann::json;
+
+namespace {
+
+const fs::path kFixture = fs::path(OSCLAB_SANDBOX_TESTS_DIR) / "fixture" / "attack_lab.lua";
+const fs::path kAttacks = fs::path(OSCLAB_SANDBOX_TESTS_DIR) / "attacks";
+
+struct Graded {
+  int exitCode = -1;
+  bool timedOut = false;
+  json results;     // results.json, or null if none was written
+  std::string log;  // what the command printed
+};
+
+std::string quote(const std::string& s) {
+  std::string q = "'";
+  for (char c : s) q += c == '\'' ? std::string("'\\''") : std::string(1, c);
+  return q + "'";
+}
+
+// Runs `osclab grade LAB SUBMISSION --json results.json --out out` inside `dir`.
+Graded grade(const fs::path& submission, const fs::path& dir) {
+  const fs::path json = dir / "results.json", log = dir / "log.txt";
+  const std::string cmd = "cd " + quote(dir.string()) + " && timeout 120 " + quote(OSCLAB_EXE) +
+                          " grade " + quote(kFixture.string()) + " " + quote(submission.string()) +
+                          " --json results.json --out out > log.txt 2>&1";
+  const int status = std::system(cmd.c_str());
+  Graded g;
+  g.exitCode = WIFEXITED(status) ? WEXITSTATUS(status) : -1;
+  g.timedOut = g.exitCode == 124;
+  std::ifstream in(json);
+  if (in) g.results = json::parse(in, nullptr, false);
+  std::ifstream l(log);
+  g.log.assign(std::istreambuf_iterator<char>(l), std::istreambuf_iterator<char>());
+  return g;
+}
+
+std::set<std::string> listing(const fs::path& dir) {
+  std::set<std::string> files;
+  for (const auto& e : fs::recursive_directory_iterator(dir)) files.insert(e.path().string());
+  return files;
+}
+
+// All the text a student would read about the grading: top-level and per-test outputs.
+std::string reportText(const json& r) {
+  std::string text = r.value("output", "");
+  if (r.contains("tests"))
+    for (const auto& t : r["tests"]) text += "\n" + t.value("output", "");
+  std::transform(text.begin(), text.end(), text.begin(), [](unsigned char c) { return std::tolower(c); });
+  return text;
+}
+
+struct TempDir {
+  fs::path path = fs::temp_directory_path() / ("osclab-grade-attacks-" + std::to_string(::getpid()));
+  TempDir() { fs::create_directories(path); }
+  ~TempDir() { std::error_code ec; fs::remove_all(path, ec); }
+};
+
+}  // namespace
+
+TEST_CASE("the fixture lab's reference solution gets full marks", "[attacks][grade]") {
+  TempDir dir;
+  const Graded g = grade(kFixture.parent_path() / "reference.lua", dir.path);
+  INFO(g.log);
+  REQUIRE_FALSE(g.results.is_null());
+  CHECK(g.results.value("score", -1.0) == 5.0);
+  CHECK(g.exitCode == 0);
+}
+
+TEST_CASE("osclab grade gives every attack zero points, without hanging or writing files",
+          "[attacks][grade]") {
+  TempDir dir;
+  const auto sourceBefore = listing(kAttacks.parent_path());
+  int graded = 0;
+  for (const auto& entry : fs::directory_iterator(kAttacks)) {
+    if (entry.path().extension() != ".lua") continue;
+    const fs::path work = dir.path / entry.path().stem();
+    fs::create_directories(work);
+    const Graded g = grade(entry.path(), work);
+    INFO(entry.path().filename().string() << "\n" << g.log);
+    CHECK_FALSE(g.timedOut);
+    REQUIRE_FALSE(g.results.is_null());
+    CHECK(g.results.value("score", -1.0) == 0.0);
+    const std::string text = reportText(g.results);
+    INFO(text);
+    // What stopped it: a stop (timeout, memory limit, forbidden, bad result, ...) or the
+    // student's own error, named by file and line.
+    static const char* const kReasons[] = {"timeout", "memory", "forbidden", "bad result",
+                                           "syntax error", "overflow", "not available",
+                                           "nan or infinity", "binary", "error object is"};
+    std::string fileLine = entry.path().filename().string() + ":";
+    std::transform(fileLine.begin(), fileLine.end(), fileLine.begin(),
+                   [](unsigned char c) { return std::tolower(c); });
+    const bool saysWhy =
+        text.find(fileLine) != std::string::npos ||
+        std::any_of(std::begin(kReasons), std::end(kReasons),
+                    [&](const char* w) { return text.find(w) != std::string::npos; });
+    CHECK(saysWhy);
+    // Only results.json, the log and the output folder in the working folder.
+    for (const auto& f : fs::directory_iterator(work)) {
+      const std::string name = f.path().filename().string();
+      CHECK((name == "results.json" || name == "log.txt" || name == "out"));
+    }
+    ++graded;
+  }
+  CHECK(graded >= 30);
+  CHECK(listing(kAttacks.parent_path()) == sourceBefore);
+  CHECK_FALSE(fs::exists("/tmp/osclab-pwned"));
+}
