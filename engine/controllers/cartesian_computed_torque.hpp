@@ -11,19 +11,19 @@ namespace osclab {
 /// <pre>
 ///   F*    = xdd_d + Kv (xd_d - xdot) + Kp (x_d - x)
 ///   Lambda = (J M^-1 J^T)^-1,  Jbar = M^-1 J^T Lambda
-///   mu    = Jbar^T C qd - Lambda Jdot qd,   p = Jbar^T g
+///   mu    = Jbar^T C qd - Lambda Jdot qd,   p = Jbar^T E,   E = g - f (f: known friction)
 ///   F     = Lambda F* + mu + p,             tau = J^T F + N^T tau0,   N^T = I - J^T Jbar^T
-///   tau0  = M (Kp0 (q_posture - q) - Kv0 qd) + C qd + g    (posture given)
-///         =                                  C qd + g    (no posture)
+///   tau0  = M (Kp0 (q_posture - q) - Kv0 qd) + C qd + E    (posture given)
+///         =                                  C qd + E    (no posture)
 /// </pre>
-/// For square J: Lambda = Hx = J^-T M J^-1, mu = Cx = J^-T (C qd - M J^-1 Jdot qd), p = Ex = J^-T g,
+/// For square J: Lambda = Hx = J^-T M J^-1, mu = Cx = J^-T (C qd - M J^-1 Jdot qd), p = Ex = J^-T E
 /// and N^T = 0. Since J M^-1 N^T = 0, tau0 never reaches the task: xdd = F* with a perfect model,
-/// so from rest to a set point the tip moves on a straight line. C qd + g in tau0 compensate the
-/// null-space share of those terms (J^T (Jbar^T (C qd + g)) + N^T (C qd + g) = C qd + g), so the
+/// so from rest to a set point the tip moves on a straight line. C qd + E in tau0 compensate the
+/// null-space share of those terms (J^T Jbar^T (C qd + E) + N^T (C qd + E) = C qd + E), so the
 /// posture settles without a gravity offset (lab 08's second form, with C qd too).
 /// Jdot qd from Simbody, finite differences or automatic differentiation (JdotSource). Lambda per
 /// SingularityHandling; Jbar and N always from the undamped inverse. With the plain inverse at a
-/// singularity, Lambda = 0 (tau = C qd + g), and the event is reported once per entry.
+/// singularity, Lambda = 0 (tau = C qd + E), and the event is reported once per entry.
 class CartesianComputedTorque final : public Controller {
  public:
   explicit CartesianComputedTorque(const CartesianComputedTorqueGains& gains);

@@ -6,9 +6,11 @@
 namespace osclab {
 
 /// Joint computed torque (section 1, eq. 2), alpha-beta partitioning with alpha = M(q) and
-/// beta = C(q,qd) qd + g(q), all from the controller's model:
+/// beta = C(q,qd) qd + E(q,qd), all from the controller's model:
 /// <pre>
-///   tau = M(q) (qdd_d + Kv (qd_d - qd) + Kp (q_d - q)) + C(q,qd) qd + g(q)
+///   tau = M(q) (qdd_d + Kv (qd_d - qd) + Kp (q_d - q)) + C(q,qd) qd + E(q,qd)
+///   E   = g(q) - f(qd)      f = model.frictionTorque(): the damping and Coulomb friction the
+///                           model knows of (none when ModelError::knowsFriction is false)
 /// </pre>
 /// A perfect model leaves e'' + Kv e' + Kp e = 0 per joint; a wrong one leaves, at rest,
 /// e = Kp^-1 Mhat^-1 (g - ghat) (theory.md).

@@ -47,7 +47,9 @@ Vec JointPD::torque(const ControlContext& ctx) {
 Vec computedTorque(const Model& model, const Vec& q, const Vec& qd, const Vec& qDesired,
                    const Vec& qdDesired, const Vec& qddDesired, const Vec& kp, const Vec& kv) {
   const Vec fPrime = qddDesired + kv.cwiseProduct(qdDesired - qd) + kp.cwiseProduct(qDesired - q);
-  return model.massMatrix() * fPrime + model.coriolisTimesQdot() + model.gravityTorque();
+  // E(q, qd) = g(q) plus the friction the model knows of (frictionTorque() opposes qd).
+  return model.massMatrix() * fPrime + model.coriolisTimesQdot() + model.gravityTorque() -
+         model.frictionTorque();
 }
 
 JointComputedTorque::JointComputedTorque(const ComputedTorqueGains& gains) : gains_(gains) {

@@ -132,7 +132,7 @@ Vec CartesianComputedTorque::torque(const ControlContext& ctx) {
   const Mat J = model.jacobian();          // (m x n)
   const Mat M = model.massMatrix();        // (n x n)
   const Vec Cqd = model.coriolisTimesQdot();
-  const Vec g = model.gravityTorque();
+  const Vec E = model.gravityTorque() - model.frictionTorque();  // g and the known friction
   const Vec Fstar = d.xdd + kv.cwiseProduct(d.xd - model.taskVelocity()) +
                     kp.cwiseProduct(detail::taskError(model, d.x));  // (m)
 
@@ -143,9 +143,9 @@ Vec CartesianComputedTorque::torque(const ControlContext& ctx) {
 
   const Mat Jbar = MinvJt * L.projector;                      // M^-1 J^T Lambda (n x m)
   const Vec JdotQd = jdot_.evaluate(model, gains_.jdot);      // (m)
-  const Vec F = L.Lambda * (Fstar - JdotQd) + Jbar.transpose() * (Cqd + g);  // Lambda F* + mu + p
+  const Vec F = L.Lambda * (Fstar - JdotQd) + Jbar.transpose() * (Cqd + E);  // Lambda F* + mu + p
   const Mat NT = Mat::Identity(n, n) - J.transpose() * Jbar.transpose();      // N^T (n x n)
-  Vec tau0 = Cqd + g;
+  Vec tau0 = Cqd + E;
   if (gains_.posture.size()) {
     if (gains_.posture.size() != n)
       throw std::invalid_argument(cat("CartesianComputedTorque", ": 'posture' has ", gains_.posture.size(),

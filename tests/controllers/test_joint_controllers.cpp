@@ -125,6 +125,33 @@ TEST_CASE("computed torque, perfect model: each joint's error is the closed form
   }
 }
 
+TEST_CASE("computed torque cancels the friction its model knows of, and only that", "[computed_torque][model_error]") {
+  // E(q, qd) of eq. 2 includes the joint friction: known, it is cancelled and the closed form
+  // holds as without friction; unknown (ModelError::knowsFriction = false) it slows the response.
+  ArmDescription plant = twoLinkArm();
+  for (Link& l : plant.links) l.damping = 0.8, l.coulombFriction = 0.3;
+  ModelError unaware;
+  unaware.knowsFriction = false;
+  const double wn = 10, T = 1e-3;
+  const Vec q0 = v2(0.2, 0.4), qd = v2(0.9, -0.5);
+  auto worstDeviation = [&](const ArmDescription& model) {
+    auto c = makeComputedTorque({Vec::Constant(1, wn * wn), Vec::Constant(1, 2 * wn)});
+    const SimulationResult r = run(plant, *c, model, setPoint(TrajectorySpace::Joint, qd), q0, 1.5);
+    REQUIRE(r.status == RunStatus::Completed);
+    const Mat t = r.recording.matrix("t"), e = r.recording.matrix("e");
+    double worst = 0;
+    for (int k = 0; k < t.rows(); ++k)
+      for (int j = 0; j < 2; ++j)
+        worst = std::max(worst, std::abs(e(k, j) - criticallyDamped(qd[j] - q0[j], 0, wn, t(k, 0))) / std::abs(qd[j] - q0[j]));
+    return worst;
+  };
+  const double known = worstDeviation(plant), unknown = worstDeviation(perturbed(plant, unaware));
+  INFO("relative deviation from the closed form: friction known " << known << ", unknown " << unknown);
+  // Smoothed Coulomb friction (tanh) changes fast near qd = 0, within a period: allow 2 wn T.
+  CHECK(known <= 2 * wn * T);
+  CHECK(unknown >= 5 * known);
+}
+
 TEST_CASE("computed torque tracks a quintic with the closed-form error", "[computed_torque][theory]") {
   // Starting on the trajectory with an offset: the error ignores the trajectory entirely.
   const ArmDescription arm = threeLinkPlanarArm();
