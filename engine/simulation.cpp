@@ -36,7 +36,7 @@ void requireVector(const Vec& v, int n, const char* option) {
 }
 
 std::unique_ptr<SimTK::Integrator> makeIntegrator(const SimbodySystem& sys, IntegratorKind kind,
-                                                  double accuracy, double h) {
+                                                  double accuracy, double h, double maxStep) {
   std::unique_ptr<SimTK::Integrator> integ;
   switch (kind) {
     case IntegratorKind::RungeKuttaMerson: integ = std::make_unique<SimTK::RungeKuttaMersonIntegrator>(sys.system); break;
@@ -52,7 +52,10 @@ std::unique_ptr<SimTK::Integrator> makeIntegrator(const SimbodySystem& sys, Inte
     }
   }
   OSCLAB_DEMAND(integ);
-  if (kind != IntegratorKind::ExplicitEuler) integ->setAccuracy(accuracy);
+  if (kind != IntegratorKind::ExplicitEuler) {
+    integ->setAccuracy(accuracy);
+    if (maxStep > 0 && maxStep < h) integ->setMaximumStepSize(maxStep);
+  }
   // A run that needs this many internal steps for one control period has blown up or is
   // hopelessly stiff: end it as diverged rather than hang.
   integ->setInternalStepLimit(20000);
@@ -141,6 +144,8 @@ SimulationResult simulate(const SystemDescription& plant, Controller& controller
       throw std::invalid_argument(cat("simulate: disturbance ", i + 1,
                                       " needs a finite force and start <= end, got start ", d.start, ", end ", d.end));
   }
+  if (!std::isfinite(options.maxStepSize) || options.maxStepSize < 0)
+    throw std::invalid_argument(cat("simulate: option 'maxStepSize' must be finite and >= 0, got ", options.maxStepSize));
   if (!(options.maxJointSpeed > 0)) requireFinitePositive(options.maxJointSpeed, "maxJointSpeed");
   if (!(options.maxJointAngle > 0)) requireFinitePositive(options.maxJointAngle, "maxJointAngle");
   const int m = taskDim(plant);
@@ -160,7 +165,7 @@ SimulationResult simulate(const SystemDescription& plant, Controller& controller
     state.updQ()[i] = q0[i];
     state.updU()[i] = qd0[i];
   }
-  auto integ = makeIntegrator(*sys, options.integrator, options.accuracy, h);
+  auto integ = makeIntegrator(*sys, options.integrator, options.accuracy, h, options.maxStepSize);
   integ->initialize(state);
 
   // ---- Recording ----

@@ -38,6 +38,7 @@ struct SimulationOptions {
   double controlRate = 1000.0;    // [Hz], > 0; the torque is held between samples
   IntegratorKind integrator = IntegratorKind::RungeKuttaMerson;
   double accuracy = 1e-8;         // integrator's relative accuracy (error-controlled kinds)
+  double maxStepSize = 0;         // [s] cap on the integrator's internal step; 0 = the control period (references, benchmarks)
   std::optional<Vec> torqueLimit; // per joint (n) [N m]; default: the description's limits
   SensorNoise noise;
   bool computationDelay = false;  // the torque computed at sample k is applied from sample k+1
