@@ -440,3 +440,37 @@ TEST_CASE("task-space controllers check their gains", "[gains]") {
   CHECK_THROWS_WITH(run(twoLinkArm(), *c3, twoLinkArm(), setPoint(TrajectorySpace::Joint, v2(1, 1)), v2(0.3, 0.3), 0.1),
                     Contains("JacobianTranspose: needs a task-space trajectory (desired x), got a joint-space one"));
 }
+
+TEST_CASE("pose tasks on the spatial arm: Cartesian computed torque and the joint-based architecture reach a pose", "[cartesian_ct][joint_space_ik][pose]") {
+  // Position rows: x_d - x; orientation rows: the rotation vector of R_d R^T. With a perfect model
+  // both controllers drive the 6-D error to zero (the error dynamics are linear for the position
+  // rows; for the orientation rows the rotation-vector error is asymptotically stable for small
+  // angles, here 0.2 rad per joint).
+  const ArmDescription arm = spatialArm();
+  const Vec q0 = arm.poses.at("ready");
+  const Vec qTarget = q0 + Vec::Constant(arm.dof(), 0.2);
+  const Vec xTarget = tipAt(arm, qTarget);  // position and rotation vector
+  REQUIRE(xTarget.size() == 6);
+  SECTION("Cartesian computed torque, Jdot qd by automatic differentiation") {
+    CartesianComputedTorqueGains g;
+    g.kp = v1(100), g.kv = v1(20), g.jdot = JdotSource::AutoDiff;
+    auto c = makeCartesianComputedTorque(g);
+    const SimulationResult r = run(arm, *c, arm, setPoint(TrajectorySpace::Task, xTarget), q0, 2.0);
+    INFO(r.reason);
+    REQUIRE(r.status == RunStatus::Completed);
+    INFO("final 6-D error " << r.metrics.finalError);
+    CHECK(r.metrics.finalError <= 1e-6);
+    CHECK(count(r.events, "singularity") == 0);
+  }
+  SECTION("joint-based architecture with damped least-squares IK") {
+    JointSpaceIKGains g;
+    g.kp = v1(100), g.kv = v1(20);
+    auto c = makeJointSpaceIK(g);
+    const SimulationResult r = run(arm, *c, arm, setPoint(TrajectorySpace::Task, xTarget), q0, 2.0);
+    INFO(r.reason);
+    REQUIRE(r.status == RunStatus::Completed);
+    INFO("final 6-D error " << r.metrics.finalError);
+    CHECK(r.metrics.finalError <= 1e-6);
+    CHECK(count(r.events, "ik_failed") == 0);
+  }
+}
