@@ -37,15 +37,6 @@ local function model_at(system, q, qd, tau)
   return snap
 end
 
---- The student's control law as a controller with the given gains. The context is handed over
---- as a plain table of its values (the fields the handout lists), computed at every sample.
-local function as_controller(law, gains)
-  return function(ctx)
-    return law{ t = ctx.t, q = ctx.q, qd = ctx.qd, x = ctx.x, xdot = ctx.xdot, x_d = ctx.x_d, xd_d = ctx.xd_d,
-                xdd_d = ctx.xdd_d, M = ctx.M, Cqd = ctx.Cqd, g = ctx.g, J = ctx.J, Jdqd = ctx.Jdqd,
-                Lambda = ctx.Lambda, dof = ctx.dof, gains = gains }
-  end
-end
 
 local function copy(t, extra)
   local r = {}
@@ -85,6 +76,14 @@ local function closed_form_deviation(res, target, kp)
   return worst, at
 end
 
+--- Draws a run's plots (practice runs only). A plot that cannot be drawn does not fail the
+--- experiment: the reason comes back and the summary prints it.
+local function draw(run, plots)
+  if not run.plots then return nil end
+  local ok, err = pcall(plots)
+  return not ok and tostring(err) or nil
+end
+
 -- ---- Experiments -----------------------------------------------------------------------------
 
 --- Experiment 1: the student's Hx, Cx, Ex at sampled states.
@@ -112,7 +111,7 @@ end
 local function run_cct(student, p, trajectory, q0, label)
   return osclab.simulate{
     plant = arm, model = arm,
-    controller = as_controller(student.cartesian_computed_torque, { kp = vec(p.kp), kv = vec(p.kv) }),
+    controller = student.cartesian_computed_torque, gains = { kp = vec(p.kp), kv = vec(p.kv) },
     trajectory = trajectory, q0 = q0, duration = p.duration, rate = 1000, label = label,
   }
 end
@@ -120,9 +119,10 @@ end
 --- Experiments 2 and 4: from rest to a set point; the student's path beside joint PD + g and
 --- the Jacobian transpose (the lab's comparison runs, built-in controllers).
 local function set_point(student, p, run)
+  local skipped = {}                   -- why plots could not be drawn, if they could not
   local q0 = vec(p.q0)
   local res = run_cct(student, p, osclab.set_point{ x = vec(p.target) }, q0,
-                      string.format("Cartesian computed torque, Kp = (%g, %g)", p.kp[1], p.kp[2]))
+                      string.format("Cartesian CT, Kp = (%g, %g)", p.kp[1], p.kp[2]))
   local dev, dist = chord_deviation(res, p.target)
   local cf, cf_t = closed_form_deviation(res, p.target, p.kp)
   local out = { result = res, deviation = dev / dist, distance = dist, closed_form = cf, closed_form_t = cf_t }
@@ -136,25 +136,27 @@ local function set_point(student, p, run)
       trajectory = osclab.set_point{ x = vec(p.target) }, label = "Jacobian transpose + g" }
     out.pd_deviation = chord_deviation(pd, p.target) / dist
     out.jt_deviation = chord_deviation(jt, p.target) / dist
-    if run.plots and osclab.plot then
+    skipped[#skipped + 1] = draw(run, function()
       osclab.plot_xy{ results = { res, pd, jt }, target = vec(p.target),
                       title = "From rest to a set point: three tip paths", file = run.name .. "_xy.png" }
-    end
+    end)
   end
-  if run.plots and osclab.plot then
+  skipped[#skipped + 1] = draw(run, function()
     if not p.compare then
       res:plot_xy{ title = res.label .. ": the tip's path", target = vec(p.target), file = run.name .. "_xy.png" }
     end
     res:plot{ "e", title = "Task error x_d - x (each axis: e0 (1 + w t) exp(-w t))", file = run.name .. "_error.png" }
     res:plot{ "tau_cmd", title = "Commanded torques", file = run.name .. "_tau.png" }
     res:csv(run.name .. ".csv")
-  end
+  end)
+  out.plots_skipped = skipped[1]
   return out
 end
 
 --- Experiment 3: a straight line with quintic timing, tracked; the same without Jdot qd (the
 --- lab's own law with the term dropped), and the built-in controller with each Jdot source.
 local function line(student, p, run)
+  local skipped = {}                   -- why plots could not be drawn, if they could not
   local traj = osclab.straight_line{ from = vec(p.from), to = vec(p.to), duration = p.move_time }
   local q0 = ik(p.from)
   local res = run_cct(student, p, traj, q0, "Cartesian computed torque")
@@ -179,12 +181,13 @@ local function line(student, p, run)
     out.sources[#out.sources + 1] = { name = src, max_error = r.max_error, vs_simbody = worst,
                                       wall_seconds = r.wall_seconds }
   end
-  if run.plots and osclab.plot then
+  skipped[#skipped + 1] = draw(run, function()
     osclab.plot{ results = { res, no_jdot }, channel = "e", title = "Tracking the line: with and without Jdot qd",
                  file = run.name .. "_error.png" }
     res:plot_xy{ title = "Straight line with quintic timing", file = run.name .. "_xy.png" }
     res:csv(run.name .. ".csv")
-  end
+  end)
+  out.plots_skipped = skipped[1]
   return out
 end
 
@@ -206,7 +209,7 @@ end
 -- ---- Parameters ------------------------------------------------------------------------------
 
 local GAINS = { kp = { KP, KP }, kv = { KV, KV } }
-local SET_POINT = copy(GAINS, { q0 = { 0.3, 1.2 }, target = { 1.3, 0.9 }, duration = 1.5, compare = true })
+local SET_POINT = copy(GAINS, { q0 = { 1.5, -1.2 }, target = { 1.3, 0.9 }, duration = 1.5, compare = true })
 local STATES = {
   { q = { 0.4, 1.1 }, qd = { 0.7, -1.3 }, tau = { 3.0, -2.0 } },
   { q = { 1.2, -0.9 }, qd = { -1.5, 2.2 }, tau = { -10.0, 4.0 } },
@@ -333,6 +336,12 @@ return osclab.lab{
   },
 
   summary = function(o)
+    local notes = {}
+    for name, out in pairs(o) do
+      if type(out) == "table" and out.plots_skipped then
+        notes[#notes + 1] = "plots of " .. name .. " skipped: " .. out.plots_skipped
+      end
+    end
     local lines = {}
     local sp = o.set_point
     if sp and sp.pd_deviation then
@@ -362,6 +371,8 @@ return osclab.lab{
       lines[#lines + 1] = "  " .. table.concat(row, "  ", 1, 6)
       lines[#lines + 1] = "  " .. table.concat(row, "  ", 7, #row)
     end
+    table.sort(notes)
+    for _, n in ipairs(notes) do lines[#lines + 1] = n end
     return lines
   end,
 }

@@ -1,10 +1,11 @@
--- expect-score: 5
+-- expect-score: 4
 -- expect-failed: Cx and Ex close the dynamics at the tip
 -- expect-failed: task-space dynamics at other states (hidden)
 -- expect-failed: set point: the tip moves on a straight line
 -- expect-failed: set point: the error follows the closed form
 -- expect-failed: set point elsewhere with Kp = 225 (hidden)
 -- expect-failed: the line is tracked
+-- expect-failed: unequal gains: each axis on its own closed form
 -- Mistake: the Coriolis term is left out of Cx: Cx = -J^-T M J^-1 Jdot qd.
 -- Why these checks: the dynamics identity fails; in closed loop the uncancelled C qd bends the
 -- path (3e-3 of the distance) and disturbs the tracking.
