@@ -47,6 +47,9 @@ struct WorkerLimits {
   /// RLIMIT_FSIZE = 0 and RLIMIT_CORE = 0 are always set. Turn off only for a job that must
   /// write files (none of the grader's do: payloads go back through the pipe).
   bool forbidWritesAndProcesses = true;
+  /// RLIMIT_FSIZE: the largest file the job may write (0: none). Practice runs, which write
+  /// their plots and CSVs from the worker, raise it together with forbidWritesAndProcesses.
+  std::size_t maxFileBytes = 0;
 };
 
 struct WorkerOutcome {

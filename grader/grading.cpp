@@ -1,0 +1,637 @@
+// Grading one submission and a class of them, and the report formats (see grading.hpp).
+#include "grader/grading.hpp"
+
+#include <fcntl.h>
+#include <poll.h>
+#include <signal.h>
+#include <sys/wait.h>
+#include <unistd.h>
+
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <cstdio>
+#include <cstring>
+#include <filesystem>
+#include <fstream>
+#include <iostream>
+#include <set>
+#include <sstream>
+
+#include "engine/recording.hpp"
+
+namespace fs = std::filesystem;
+
+namespace osclab::grader {
+
+namespace {
+
+std::string fmtPoints(double x) {
+  char buf[32];
+  if (std::abs(x - std::round(x)) < 1e-9)
+    std::snprintf(buf, sizeof buf, "%.0f", x);
+  else
+    std::snprintf(buf, sizeof buf, "%.2f", x);
+  return buf;
+}
+
+std::string indent(const std::string& text, const std::string& pad) {
+  std::string out;
+  std::istringstream in(text);
+  std::string line;
+  while (std::getline(in, line)) out += pad + line + "\n";
+  return out;
+}
+
+}  // namespace
+
+bool GradeReport::fullMarks() const { return graded && std::abs(score - maxScore) < 1e-9; }
+
+Json GradeReport::toJson() const {
+  Json checksJson = Json::array();
+  for (const CheckReport& c : checks)
+    checksJson.push_back(Json{{"name", c.name},       {"number", c.number},   {"visibility", c.visibility},
+                              {"experiment", c.experiment}, {"output", c.output}, {"tags", c.tags},
+                              {"score", c.score},     {"max_score", c.maxScore}, {"passed", c.passed},
+                              {"grader_problem", c.graderProblem}, {"seconds", c.seconds},
+                              {"printed", c.printed}});
+  return Json{{"lab", labId},   {"title", title},   {"submission", submission}, {"graded", graded},
+              {"problem", problem}, {"checks", checksJson}, {"score", score}, {"max_score", maxScore},
+              {"execution_seconds", executionSeconds}};
+}
+
+GradeReport GradeReport::fromJson(const Json& j) {
+  GradeReport r;
+  r.labId = j.value("lab", "");
+  r.title = j.value("title", "");
+  r.submission = j.value("submission", "");
+  r.graded = j.value("graded", false);
+  r.problem = j.value("problem", "");
+  r.score = j.value("score", 0.0);
+  r.maxScore = j.value("max_score", 0.0);
+  r.executionSeconds = j.value("execution_seconds", 0.0);
+  for (const Json& c : j.value("checks", Json::array())) {
+    CheckReport k;
+    k.name = c.value("name", "");
+    k.number = c.value("number", "");
+    k.visibility = c.value("visibility", "visible");
+    k.experiment = c.value("experiment", "");
+    k.output = c.value("output", "");
+    k.tags = c.value("tags", std::vector<std::string>{});
+    k.score = c.value("score", 0.0);
+    k.maxScore = c.value("max_score", 0.0);
+    k.passed = c.value("passed", false);
+    k.graderProblem = c.value("grader_problem", false);
+    k.seconds = c.value("seconds", 0.0);
+    k.printed = c.value("printed", "");
+    r.checks.push_back(std::move(k));
+  }
+  return r;
+}
+
+std::string findSolutionFile(const Lab& lab, const std::string& submission) {
+  std::error_code ec;
+  const std::string shown = displayPath(submission);
+  if (!fs::exists(submission, ec)) throw std::runtime_error(shown + ": no such file or folder");
+  if (!fs::is_directory(submission, ec)) return submission;
+  std::vector<fs::path> lua;
+  for (const auto& e : fs::recursive_directory_iterator(submission, fs::directory_options::skip_permission_denied, ec)) {
+    if (e.is_regular_file(ec) && e.path().extension() == ".lua") lua.push_back(e.path());
+    if (lua.size() > 200) break;
+  }
+  std::sort(lua.begin(), lua.end());
+  if (lua.size() == 1) return lua[0].string();
+  if (lua.empty()) throw std::runtime_error(shown + ": the submission holds no .lua file (expected your solution, e.g. " +
+                                            lab.id + ".lua)");
+  // Several: prefer the one named like the lab or the starter, then solution.lua.
+  std::vector<std::string> preferred = {lab.id + ".lua", "solution.lua"};
+  if (!lab.starter.empty()) preferred.insert(preferred.begin() + 1, fs::path(lab.starter).filename().string());
+  for (const std::string& name : preferred)
+    for (const fs::path& p : lua)
+      if (p.filename() == name) return p.string();
+  std::string found;
+  for (const fs::path& p : lua) found += (found.empty() ? "" : ", ") + p.lexically_relative(submission).string();
+  throw std::runtime_error(shown + ": the submission holds several .lua files (" + found + "); expected one, or one named " +
+                           lab.id + ".lua");
+}
+
+ReferenceProvider computeReferences(const Lab& lab, const std::string& outputDirectory) {
+  return [&lab, outputDirectory](const std::vector<RunKey>& keys) {
+    std::map<std::string, RunRecord> out;
+    if (keys.empty()) return out;
+    if (lab.solution.empty() || !fs::exists(lab.solution)) {
+      for (const RunKey& k : keys) {
+        RunRecord r;
+        r.kind = "lab error";
+        r.error = lab.solution.empty() ? "the lab declares no reference solution (osclab.lab{ solution = ... })"
+                                       : "the reference solution " + displayPath(lab.solution) + " does not exist";
+        out[k.key()] = r;
+      }
+      return out;
+    }
+    Solution ref{lab.solution, fs::path(lab.solution).filename().string(), true};
+    RunOptions o;
+    o.grading = true;
+    o.outputDirectory = outputDirectory;
+    return runAll(lab, keys, ref, o);
+  };
+}
+
+GradeReport ungradedReport(const Lab& lab, const std::string& submission, const std::string& reason) {
+  GradeReport r;
+  r.labId = lab.id;
+  r.title = lab.title;
+  r.submission = submission;
+  r.graded = false;
+  r.problem = reason;
+  std::map<int, int> perExperiment;
+  for (const Check& c : lab.checks) {
+    CheckReport k;
+    k.name = c.name;
+    k.number = std::to_string(c.experimentIndex + 1) + "." + std::to_string(++perExperiment[c.experimentIndex]);
+    k.visibility = visibilityName(c.visibility);
+    k.experiment = c.experiment;
+    k.tags = lab.experiments[static_cast<std::size_t>(c.experimentIndex)].uses;
+    k.maxScore = c.points;
+    k.output = "Test Failed: not graded: " + reason;
+    r.maxScore += c.points;
+    r.checks.push_back(std::move(k));
+  }
+  return r;
+}
+
+GradeReport gradeSubmission(const Lab& lab, const Solution& solution, const ReferenceProvider& references,
+                            const std::string& outputDirectory) {
+  const auto start = std::chrono::steady_clock::now();
+  std::vector<RunKey> studentKeys, referenceKeys;
+  for (const Check& c : lab.checks) {
+    RunKey k = lab.runOf(c);
+    studentKeys.push_back(k);
+    if (c.usesReference) referenceKeys.push_back(k);
+  }
+  RunOptions o;
+  o.grading = true;
+  o.outputDirectory = outputDirectory;
+  // The student's runs first: their workers are forked before any reference outcome exists.
+  const auto runs = runAll(lab, studentKeys, solution, o);
+  const auto refs = references(referenceKeys);
+
+  GradeReport r;
+  r.labId = lab.id;
+  r.title = lab.title;
+  r.submission = solution.display;
+  r.graded = true;
+  std::map<int, int> perExperiment;
+  std::vector<std::string> problems;
+  for (std::size_t i = 0; i < lab.checks.size(); ++i) {
+    const Check& c = lab.checks[i];
+    const RunKey& k = studentKeys[i];
+    const RunRecord& run = runs.at(k.key());
+    const auto ref = refs.find(k.key());
+    CheckVerdict v = judge(lab, static_cast<int>(i), run, ref == refs.end() ? nullptr : &ref->second);
+    CheckReport cr;
+    cr.name = c.name;
+    cr.number = std::to_string(c.experimentIndex + 1) + "." + std::to_string(++perExperiment[c.experimentIndex]);
+    cr.visibility = visibilityName(c.visibility);
+    cr.experiment = c.experiment;
+    cr.tags = lab.experiments[static_cast<std::size_t>(c.experimentIndex)].uses;
+    cr.score = v.score;
+    cr.maxScore = v.maxScore;
+    cr.passed = v.passed;
+    cr.graderProblem = v.graderProblem;
+    cr.output = v.output;
+    cr.seconds = run.seconds;
+    cr.printed = run.printed;
+    r.score += v.score;
+    r.maxScore += v.maxScore;
+    if (!run.ok) {
+      // Hidden checks' runs must not leak their inputs: name only visible experiments.
+      std::string p = run.error;
+      if (std::find(problems.begin(), problems.end(), p) == problems.end()) problems.push_back(p);
+    }
+    r.checks.push_back(std::move(cr));
+  }
+  for (const std::string& p : problems) r.problem += (r.problem.empty() ? "" : "\n") + p;
+  r.executionSeconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+  return r;
+}
+
+// ---- Formats ---------------------------------------------------------------------------------------
+
+std::string textReport(const GradeReport& r, bool colour) {
+  const char* green = colour ? "\033[32m" : "";
+  const char* red = colour ? "\033[31m" : "";
+  const char* yellow = colour ? "\033[33m" : "";
+  const char* off = colour ? "\033[0m" : "";
+  std::ostringstream os;
+  os << r.title << "\n";
+  os << "submission: " << r.submission << "\n";
+  if (!r.graded) os << "\n" << red << "not graded: " << off << r.problem << "\n";
+  os << "\n";
+  std::size_t width = 10;
+  for (const CheckReport& c : r.checks) width = std::max(width, c.name.size());
+  for (const CheckReport& c : r.checks) {
+    const bool partial = !c.passed && c.score > 0;
+    const char* mark = c.passed ? "PASS" : partial ? "PART" : "FAIL";
+    const char* col = c.passed ? green : partial ? yellow : red;
+    std::string pts = fmtPoints(c.score) + "/" + fmtPoints(c.maxScore);
+    os << "  " << col << mark << off << "  " << pts << std::string(pts.size() < 7 ? 7 - pts.size() : 1, ' ')
+       << c.name << std::string(width - c.name.size() + 2, ' ') << "[" << c.visibility << "]\n";
+    if (!c.passed && !c.output.empty()) os << indent(c.output, "        ");
+  }
+  os << "\nscore: " << fmtPoints(r.score) << "/" << fmtPoints(r.maxScore) << "\n";
+  return os.str();
+}
+
+std::string resultsJson(const GradeReport& r) {
+  Json tests = Json::array();
+  for (const CheckReport& c : r.checks) {
+    Json t;
+    t["score"] = c.score;
+    t["max_score"] = c.maxScore;
+    t["status"] = c.passed ? "passed" : "failed";
+    t["name"] = c.name;
+    t["number"] = c.number;
+    t["output"] = c.output;
+    t["output_format"] = "text";
+    t["tags"] = c.tags;
+    t["visibility"] = c.visibility;
+    t["extra_data"] = Json{{"experiment", c.experiment}, {"grader_problem", c.graderProblem}};
+    tests.push_back(std::move(t));
+  }
+  std::string output = r.title + "\nSubmission: " + r.submission + "\nScore: " + fmtPoints(r.score) + "/" +
+                       fmtPoints(r.maxScore) + "\n";
+  if (!r.problem.empty()) output += (r.graded ? "\nProblems in your code:\n" : "\nNot graded: ") + r.problem + "\n";
+  Json j;
+  j["score"] = r.score;
+  j["execution_time"] = std::round(r.executionSeconds * 1000) / 1000;
+  j["output"] = output;
+  j["output_format"] = "text";
+  j["test_output_format"] = "text";
+  j["visibility"] = "visible";
+  j["stdout_visibility"] = "hidden";
+  j["extra_data"] = Json{{"lab", r.labId}, {"max_score", r.maxScore}, {"graded", r.graded}, {"grader", "osclab"}};
+  j["tests"] = std::move(tests);
+  j["leaderboard"] = Json::array();
+  return dumpJson(j, 2) + "\n";
+}
+
+std::string failureResultsJson(const std::string& reason) {
+  Json j;
+  j["score"] = 0;
+  j["execution_time"] = 0;
+  j["output"] = "The autograder could not grade this submission: " + reason +
+                "\nThis is not a verdict on your code; please tell your instructor.";
+  j["output_format"] = "text";
+  j["test_output_format"] = "text";
+  j["visibility"] = "visible";
+  j["stdout_visibility"] = "hidden";
+  j["extra_data"] = Json{{"grader", "osclab"}, {"graded", false}};
+  j["tests"] = Json::array();
+  j["leaderboard"] = Json::array();
+  return dumpJson(j, 2) + "\n";
+}
+
+namespace {
+
+std::string xmlEscape(const std::string& s) {
+  std::string out;
+  out.reserve(s.size());
+  for (unsigned char ch : s) {
+    switch (ch) {
+      case '&': out += "&amp;"; break;
+      case '<': out += "&lt;"; break;
+      case '>': out += "&gt;"; break;
+      case '"': out += "&quot;"; break;
+      case '\'': out += "&apos;"; break;
+      default:
+        if (ch < 0x20 && ch != '\n' && ch != '\t' && ch != '\r') break;  // not allowed in XML 1.0
+        out += static_cast<char>(ch);
+    }
+  }
+  // Invalid UTF-8 would make the document unreadable: run it through nlohmann's replacement.
+  std::string checked = Json(out).dump(-1, ' ', false, Json::error_handler_t::replace);
+  if (checked.find("\\ufffd") == std::string::npos) return out;
+  Json back = Json::parse(checked);
+  return back.get<std::string>();
+}
+
+std::string seconds3(double s) {
+  char buf[32];
+  std::snprintf(buf, sizeof buf, "%.3f", s);
+  return buf;
+}
+
+}  // namespace
+
+std::string junitXml(const GradeReport& r) {
+  int failures = 0, errors = 0;
+  double time = 0;
+  for (const CheckReport& c : r.checks) {
+    if (!c.passed) (c.graderProblem ? errors : failures)++;
+    time += c.seconds;
+  }
+  std::ostringstream os;
+  os << "<?xml version=\"1.0\" encoding=\"UTF-8\"?>\n";
+  os << "<testsuites name=\"osclab\" tests=\"" << r.checks.size() << "\" failures=\"" << failures << "\" errors=\""
+     << errors << "\" time=\"" << seconds3(time) << "\">\n";
+  os << "  <testsuite name=\"" << xmlEscape(r.labId) << "\" tests=\"" << r.checks.size() << "\" failures=\""
+     << failures << "\" errors=\"" << errors << "\" time=\"" << seconds3(time) << "\">\n";
+  os << "    <properties>\n";
+  os << "      <property name=\"title\" value=\"" << xmlEscape(r.title) << "\"/>\n";
+  os << "      <property name=\"submission\" value=\"" << xmlEscape(r.submission) << "\"/>\n";
+  os << "      <property name=\"score\" value=\"" << fmtPoints(r.score) << "\"/>\n";
+  os << "      <property name=\"max_score\" value=\"" << fmtPoints(r.maxScore) << "\"/>\n";
+  os << "    </properties>\n";
+  for (const CheckReport& c : r.checks) {
+    os << "    <testcase name=\"" << xmlEscape(c.name) << "\" classname=\"" << xmlEscape(r.labId + "." + c.experiment)
+       << "\" time=\"" << seconds3(c.seconds) << "\">\n";
+    os << "      <properties>\n";
+    os << "        <property name=\"number\" value=\"" << xmlEscape(c.number) << "\"/>\n";
+    os << "        <property name=\"points\" value=\"" << fmtPoints(c.score) << "\"/>\n";
+    os << "        <property name=\"max_points\" value=\"" << fmtPoints(c.maxScore) << "\"/>\n";
+    os << "        <property name=\"visibility\" value=\"" << xmlEscape(c.visibility) << "\"/>\n";
+    os << "      </properties>\n";
+    if (!c.passed) {
+      std::string first = c.output.substr(0, c.output.find('\n'));
+      os << "      <" << (c.graderProblem ? "error" : "failure") << " message=\"" << xmlEscape(first) << "\" type=\""
+         << (c.graderProblem ? "grader" : "check") << "\">" << xmlEscape(c.output) << "</"
+         << (c.graderProblem ? "error" : "failure") << ">\n";
+    }
+    if (!c.printed.empty()) os << "      <system-out>" << xmlEscape(c.printed) << "</system-out>\n";
+    os << "    </testcase>\n";
+  }
+  os << "  </testsuite>\n</testsuites>\n";
+  return os.str();
+}
+
+// ---- A class at once -----------------------------------------------------------------------------
+
+namespace {
+
+std::string csvField(const std::string& s) {
+  if (s.find_first_of(",\"\n\r") == std::string::npos) return s;
+  std::string out = "\"";
+  for (char c : s) out += c == '"' ? std::string("\"\"") : std::string(1, c);
+  return out + "\"";
+}
+
+std::string oneLine(std::string s) {
+  std::replace(s.begin(), s.end(), '\n', ' ');
+  return s.size() > 300 ? s.substr(0, 297) + "..." : s;
+}
+
+std::string duration(double s) {
+  char buf[32];
+  if (s < 60)
+    std::snprintf(buf, sizeof buf, "%.0fs", s);
+  else if (s < 3600)
+    std::snprintf(buf, sizeof buf, "%dm%02ds", int(s) / 60, int(s) % 60);
+  else
+    std::snprintf(buf, sizeof buf, "%dh%02dm", int(s) / 3600, (int(s) % 3600) / 60);
+  return buf;
+}
+
+struct Entry {
+  std::string student, path;
+};
+
+std::vector<Entry> listSubmissions(const std::string& folder) {
+  std::vector<Entry> out;
+  std::error_code ec;
+  for (const auto& e : fs::directory_iterator(folder, ec)) {
+    const std::string name = e.path().filename().string();
+    if (name.empty() || name[0] == '.') continue;
+    if (e.is_directory(ec))
+      out.push_back({name, e.path().string()});
+    else if (e.is_regular_file(ec) && e.path().extension() == ".lua")
+      out.push_back({e.path().stem().string(), e.path().string()});
+  }
+  std::sort(out.begin(), out.end(), [](const Entry& a, const Entry& b) { return a.student < b.student; });
+  return out;
+}
+
+bool writeAll(int fd, const std::string& s) {
+  std::size_t done = 0;
+  while (done < s.size()) {
+    ssize_t n = ::write(fd, s.data() + done, s.size() - done);
+    if (n < 0) {
+      if (errno == EINTR) continue;
+      return false;
+    }
+    done += static_cast<std::size_t>(n);
+  }
+  return true;
+}
+
+}  // namespace
+
+std::string gradebookCsv(const Lab& lab, const std::vector<BatchRow>& rows) {
+  std::ostringstream os;
+  os << "student,file,score,max_score,status,reason";
+  for (const Check& c : lab.checks) os << "," << csvField(c.name + " (" + fmtPoints(c.points) + ")");
+  os << "\n";
+  for (const BatchRow& r : rows) {
+    os << csvField(r.student) << "," << csvField(r.file) << "," << fmtPoints(r.report.score) << ","
+       << fmtPoints(lab.totalPoints()) << "," << r.status << "," << csvField(oneLine(r.reason));
+    for (std::size_t i = 0; i < lab.checks.size(); ++i)
+      os << "," << (i < r.report.checks.size() ? fmtPoints(r.report.checks[i].score) : "0");
+    os << "\n";
+  }
+  return os.str();
+}
+
+std::vector<BatchRow> gradeBatch(const Lab& lab, const std::string& folder, const BatchOptions& options) {
+  const std::vector<Entry> entries = listSubmissions(folder);
+  std::vector<BatchRow> rows(entries.size());
+
+  // Reference runs once for the whole class, computed by a separate process into a private
+  // file: neither this process nor the graders' workers hold them while students' code runs.
+  std::vector<RunKey> referenceKeys;
+  double perSubmission = 0;
+  for (const Check& c : lab.checks) {
+    RunKey k = lab.runOf(c);
+    if (c.usesReference) referenceKeys.push_back(k);
+    const Experiment& e = lab.experiments[static_cast<std::size_t>(c.experimentIndex)];
+    perSubmission += e.seconds > 0 ? e.seconds : lab.limits.seconds;
+  }
+  char tmpl[] = "/tmp/osclab-grade-XXXXXX";
+  const char* tmpdir = mkdtemp(tmpl);
+  if (!tmpdir) throw std::runtime_error(std::string("cannot create a temporary folder: ") + std::strerror(errno));
+  const std::string refFile = std::string(tmpdir) + "/references.json";
+  std::cout.flush();
+  std::fflush(nullptr);
+  pid_t refPid = fork();
+  if (refPid < 0) throw std::runtime_error(std::string("fork failed: ") + std::strerror(errno));
+  if (refPid == 0) {
+    int code = 0;
+    try {
+      auto refs = computeReferences(lab, options.outputDirectory)(referenceKeys);
+      Json j = Json::object();
+      for (const auto& [k, rec] : refs) j[k] = rec.toJson();
+      std::ofstream(refFile) << dumpJson(j);
+    } catch (...) {
+      code = 1;
+    }
+    std::_Exit(code);
+  }
+  int refStatus = 0;
+  while (waitpid(refPid, &refStatus, 0) < 0 && errno == EINTR) {
+  }
+  const bool haveRefs = WIFEXITED(refStatus) && WEXITSTATUS(refStatus) == 0;
+
+  ReferenceProvider fromFile = [&](const std::vector<RunKey>& keys) {
+    std::map<std::string, RunRecord> out;
+    Json j;
+    if (haveRefs) {
+      std::ifstream in(refFile);
+      j = Json::parse(in, nullptr, false);
+    }
+    for (const RunKey& k : keys) {
+      if (j.is_object() && j.contains(k.key())) {
+        out[k.key()] = RunRecord::fromJson(j[k.key()]);
+      } else {
+        RunRecord r;
+        r.kind = "lab error";
+        r.error = "the reference solution's runs could not be computed";
+        out[k.key()] = r;
+      }
+    }
+    return out;
+  };
+
+  const double limit = options.submissionSeconds > 0 ? options.submissionSeconds : perSubmission * 2 + 30;
+  const bool tty = options.progress && isatty(STDERR_FILENO);
+  const auto start = std::chrono::steady_clock::now();
+  std::size_t next = 0, done = 0;
+
+  struct Slot {
+    pid_t pid;
+    int fd;
+    std::size_t entry;
+    std::string data;
+    std::chrono::steady_clock::time_point started;
+    bool killed = false;
+  };
+  std::vector<Slot> running;
+  const int jobs = std::max(1, options.jobs);
+
+  auto progress = [&](const BatchRow& row) {
+    if (!options.progress) return;
+    const double elapsed = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+    const double eta = done ? elapsed / double(done) * double(entries.size() - done) : 0;
+    if (tty) {
+      const int width = 30;
+      const int fill = entries.empty() ? width : int(width * done / entries.size());
+      std::fprintf(stderr, "\r  grading [%s%s] %zu/%zu  elapsed %s  ETA %s   ", std::string(fill, '#').c_str(),
+                   std::string(width - fill, '.').c_str(), done, entries.size(), duration(elapsed).c_str(),
+                   duration(eta).c_str());
+      if (done == entries.size()) std::fprintf(stderr, "\n");
+    } else {
+      std::fprintf(stderr, "graded %zu/%zu %s: %s/%s %s (ETA %s)\n", done, entries.size(), row.student.c_str(),
+                   fmtPoints(row.report.score).c_str(), fmtPoints(lab.totalPoints()).c_str(), row.status.c_str(),
+                   duration(eta).c_str());
+    }
+    std::fflush(stderr);
+  };
+
+  auto launch = [&](std::size_t i) {
+    int fds[2];
+    if (pipe(fds) != 0) throw std::runtime_error(std::string("pipe failed: ") + std::strerror(errno));
+    std::cout.flush();
+    std::fflush(nullptr);
+    pid_t pid = fork();
+    if (pid < 0) throw std::runtime_error(std::string("fork failed: ") + std::strerror(errno));
+    if (pid == 0) {
+      ::close(fds[0]);
+      for (const Slot& s : running) ::close(s.fd);
+      int devnull = ::open("/dev/null", O_WRONLY);
+      if (devnull >= 0) {
+        dup2(devnull, STDOUT_FILENO);
+        dup2(devnull, STDERR_FILENO);
+      }
+      GradeReport report;
+      try {
+        std::string file = findSolutionFile(lab, entries[i].path);
+        Solution s{file, fs::path(file).filename().string(), false};
+        const std::string out = options.outputDirectory.empty() ? "" : options.outputDirectory + "/graded/" + entries[i].student;
+        report = gradeSubmission(lab, s, fromFile, out);
+        report.submission = displayPath(file);
+      } catch (const std::exception& e) {
+        report = ungradedReport(lab, displayPath(entries[i].path), e.what());
+      }
+      writeAll(fds[1], dumpJson(report.toJson()));
+      ::close(fds[1]);
+      std::_Exit(0);
+    }
+    ::close(fds[1]);
+    running.push_back(Slot{pid, fds[0], i, {}, std::chrono::steady_clock::now()});
+  };
+
+  auto finish = [&](Slot& s, int status) {
+    BatchRow& row = rows[s.entry];
+    row.student = entries[s.entry].student;
+    Json j = Json::parse(s.data, nullptr, false);
+    if (s.killed) {
+      row.report = ungradedReport(lab, displayPath(entries[s.entry].path), "");
+      row.status = "timeout";
+      row.reason = "grading took longer than " + duration(limit) + " and was stopped";
+    } else if (WIFEXITED(status) && WEXITSTATUS(status) == 0 && j.is_object()) {
+      row.report = GradeReport::fromJson(j);
+      row.status = row.report.graded ? "graded" : "not graded";
+      row.reason = row.report.problem;
+    } else {
+      row.report = ungradedReport(lab, displayPath(entries[s.entry].path), "");
+      row.status = "crashed";
+      row.reason = WIFSIGNALED(status) ? "the grading process died of signal " + std::to_string(WTERMSIG(status))
+                                       : "the grading process failed without a report";
+    }
+    row.file = row.report.submission.empty() ? displayPath(entries[s.entry].path) : row.report.submission;
+    ++done;
+    progress(row);
+  };
+
+  while (next < entries.size() || !running.empty()) {
+    while (next < entries.size() && static_cast<int>(running.size()) < jobs) launch(next++);
+    std::vector<pollfd> pfds;
+    for (const Slot& s : running) pfds.push_back(pollfd{s.fd, POLLIN, 0});
+    ::poll(pfds.data(), pfds.size(), 200);
+    const auto now = std::chrono::steady_clock::now();
+    for (std::size_t k = 0; k < running.size();) {
+      Slot& s = running[k];
+      bool eof = false;
+      if (pfds[k].revents & (POLLIN | POLLHUP | POLLERR)) {
+        char buf[65536];
+        ssize_t n = ::read(s.fd, buf, sizeof buf);
+        if (n > 0)
+          s.data.append(buf, static_cast<std::size_t>(n));
+        else if (n == 0 || (n < 0 && errno != EINTR && errno != EAGAIN))
+          eof = true;
+      }
+      if (!eof && !s.killed && std::chrono::duration<double>(now - s.started).count() > limit) {
+        ::kill(s.pid, SIGKILL);
+        s.killed = true;
+      }
+      if (eof || s.killed) {
+        int status = 0;
+        if (s.killed || eof) {
+          while (waitpid(s.pid, &status, 0) < 0 && errno == EINTR) {
+          }
+        }
+        ::close(s.fd);
+        finish(s, status);
+        running.erase(running.begin() + static_cast<long>(k));
+        pfds.erase(pfds.begin() + static_cast<long>(k));
+        continue;
+      }
+      ++k;
+    }
+  }
+
+  std::error_code ec;
+  fs::remove_all(tmpdir, ec);
+  if (!options.gradebook.empty()) writeFileAtomically(options.gradebook, gradebookCsv(lab, rows));
+  return rows;
+}
+
+}  // namespace osclab::grader

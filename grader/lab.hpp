@@ -1,0 +1,115 @@
+// A lab script loaded into its own lua_State: the declarations of osclab.lab{} checked and held
+// as C++ data, the experiment and check functions as registry references (docs/authoring.md).
+#pragma once
+
+#include <memory>
+#include <stdexcept>
+#include <string>
+#include <vector>
+
+#include "grader/value.hpp"
+
+extern "C" {
+#include <lauxlib.h>
+#include <lua.h>
+}
+
+namespace osclab::grader {
+
+/// An error in a lab script (loading it, or a malformed declaration): exit code 2.
+/// what() is "file:line: message" followed by a traceback of the lab's own code.
+class LabError : public std::runtime_error {
+ public:
+  using std::runtime_error::runtime_error;
+};
+
+struct StudentFunction {
+  std::string name, receives, returns;
+  double points = -1;  // < 0: not declared
+};
+
+struct Experiment {
+  std::string name, controller, task;
+  std::vector<std::string> uses;
+  Json params = Json::object();
+  double seconds = 0;  // wall-clock limit of one run; 0: the lab's limit
+  int runRef = LUA_NOREF;
+};
+
+enum class Visibility { Visible, Hidden, AfterDueDate, AfterPublished };
+const char* visibilityName(Visibility v);  // Gradescope's spelling: "visible", "hidden", ...
+
+struct Check {
+  std::string name, experiment, message;
+  int experimentIndex = -1;
+  double points = 0;
+  Visibility visibility = Visibility::Visible;
+  double tolerance = 0;
+  bool hasTolerance = false;
+  Json params = Json::object();  // the check's own params (merged over the experiment's)
+  bool usesReference = false;    // the check function declares >= 2 parameters
+  int checkRef = LUA_NOREF;      // the check function
+  int tableRef = LUA_NOREF;      // the check's table (passed as `c`)
+};
+
+struct LabLimits {
+  double seconds = 60;       // one experiment run
+  double callSeconds = 2;    // one call into the student's code
+  double memoryMb = 64;      // the student state's memory
+};
+
+/// One run of an experiment: the experiment with merged params. Checks on the same experiment
+/// with equal merged params share a run.
+struct RunKey {
+  int experiment = -1;
+  Json params;        // merged
+  std::string name;   // experiment name, or name_hiddenK / name_variantK for other params
+  std::string key() const;  // experiment index + canonical params
+};
+
+class Lab {
+ public:
+  /// Loads and runs the script in a new state with the osclab API, strict globals and
+  /// `osclab.args` from `labArguments`; checks what osclab.lab{} declared. Throws LabError.
+  static std::unique_ptr<Lab> load(const std::string& path, const std::vector<std::string>& labArguments = {});
+  ~Lab();
+
+  lua_State* L() const { return L_; }
+  const std::string& path() const { return path_; }
+  const std::string& dir() const { return dir_; }
+
+  std::string id, title, handout, starter, solution;  // paths resolved against dir()
+  std::vector<StudentFunction> functions;
+  std::vector<Experiment> experiments;
+  std::vector<Check> checks;
+  LabLimits limits;
+  int summaryRef = LUA_NOREF;
+
+  int experimentIndex(const std::string& name) const;  // -1 if none
+  /// The run a check judges (merged params), and the default run of an experiment.
+  RunKey runOf(const Check& c) const;
+  RunKey defaultRun(int experiment) const;
+  double totalPoints() const;
+
+ private:
+  Lab() = default;
+  lua_State* L_ = nullptr;
+  std::string path_, dir_;
+};
+
+/// Pushes osclab.expect, osclab.lab and strict globals into a lab state (done by Lab::load;
+/// exposed for tests of the helpers).
+void openLabHelpers(lua_State* L);
+
+/// The message handler used for every pcall into lab code: "msg" + a traceback of Lua frames
+/// only (no [C] frames of the bindings).
+int labMessageHandler(lua_State* L);
+
+/// Runs the function at the top (with nargs below it... standard pcall layout) under the lab
+/// message handler; on error, returns false with the message (traceback included) in `error`.
+bool protectedCall(lua_State* L, int nargs, int nresults, std::string& error);
+
+/// `path` as the user typed it, relative to the current directory when inside it.
+std::string displayPath(const std::string& path);
+
+}  // namespace osclab::grader

@@ -1,0 +1,239 @@
+// The practice run (see practice.hpp).
+#include "grader/practice.hpp"
+
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <filesystem>
+#include <iostream>
+#include <set>
+#include <sstream>
+
+#include "grader/runner.hpp"
+
+extern "C" {
+#include <lauxlib.h>
+}
+
+namespace fs = std::filesystem;
+
+namespace osclab::grader {
+
+namespace {
+
+std::string fmtPoints(double x) {
+  char buf[32];
+  std::snprintf(buf, sizeof buf, std::abs(x - std::round(x)) < 1e-9 ? "%.0f" : "%.2f", x);
+  return buf;
+}
+
+std::string pad(const std::string& s, std::size_t w) { return s.size() >= w ? s : s + std::string(w - s.size(), ' '); }
+
+std::string indent(const std::string& text, const std::string& p) {
+  std::string out;
+  std::istringstream in(text);
+  std::string line;
+  while (std::getline(in, line)) out += p + line + "\n";
+  return out;
+}
+
+double summaryNumber(const Json& s, const char* key) {
+  auto it = s.find(key);
+  return it == s.end() ? std::nan("") : jsonNumber(*it);
+}
+
+}  // namespace
+
+int practiceRun(const Lab& lab, const PracticeOptions& options, std::ostream& out, std::ostream& err) {
+  // Which solution runs: the student's, or the lab's reference (the instructor's view).
+  Solution solution;
+  Solution reference;
+  const bool haveReference = !lab.solution.empty() && fs::exists(lab.solution);
+  if (haveReference) reference = Solution{lab.solution, displayPath(lab.solution), true};
+  if (!options.solution.empty()) {
+    std::error_code ec;
+    if (!fs::is_regular_file(options.solution, ec)) {
+      err << "osclab: --solution: expected a solution file (.lua), found "
+          << (fs::exists(options.solution, ec) ? "a folder" : "nothing") << " at '" << options.solution << "'\n";
+      return 2;
+    }
+    solution = Solution{options.solution, displayPath(options.solution), false};
+  } else if (haveReference) {
+    solution = reference;
+  } else {
+    err << lab.title << "\n";
+    err << "osclab: this lab has no reference solution here"
+        << (lab.solution.empty() ? "" : " (" + displayPath(lab.solution) + " is missing)")
+        << "; run it with yours: osclab " << displayPath(lab.path()) << " --solution my_" << lab.id << ".lua\n";
+    if (!lab.starter.empty()) err << "  (start from the starter: cp " << displayPath(lab.starter) << " my_" << lab.id << ".lua)\n";
+    return 2;
+  }
+
+  const std::string outDir = options.outputDirectory.empty() ? "out/" + lab.id : options.outputDirectory;
+  const auto started = fs::file_time_type::clock::now();
+
+  out << lab.title << "\n";
+  if (!lab.handout.empty()) out << "handout:  " << displayPath(lab.handout) << "\n";
+  out << "solution: " << solution.display << (solution.reference ? "  (the reference solution)" : "  (yours)") << "\n";
+  for (const StudentFunction& f : lab.functions) {
+    out << "  implements " << f.name << "(" << f.receives << ")";
+    if (!f.returns.empty()) out << " -> " << f.returns;
+    if (f.points >= 0) out << "  [" << fmtPoints(f.points) << " points]";
+    out << "\n";
+  }
+  out << "\n";
+  out.flush();
+
+  RunOptions ro;
+  ro.plots = true;
+  ro.allowWrites = true;
+  ro.quiet = false;
+  ro.outputDirectory = outDir;
+
+  // Every experiment with its own params, then the variants the visible checks need.
+  std::vector<RunKey> keys;
+  for (std::size_t e = 0; e < lab.experiments.size(); ++e) keys.push_back(lab.defaultRun(static_cast<int>(e)));
+  std::vector<int> visible;
+  double hiddenPoints = 0;
+  int hiddenCount = 0;
+  for (std::size_t i = 0; i < lab.checks.size(); ++i) {
+    if (lab.checks[i].visibility == Visibility::Visible) {
+      visible.push_back(static_cast<int>(i));
+      keys.push_back(lab.runOf(lab.checks[i]));
+    } else {
+      ++hiddenCount;
+      hiddenPoints += lab.checks[i].points;
+    }
+  }
+  const auto runs = runAll(lab, keys, solution, ro);
+
+  std::map<std::string, RunRecord> refs;
+  if (solution.reference) {
+    refs = runs;  // the reference ran already: same sandbox, same result
+  } else if (haveReference) {
+    std::vector<RunKey> refKeys;
+    for (int i : visible)
+      if (lab.checks[static_cast<std::size_t>(i)].usesReference) refKeys.push_back(lab.runOf(lab.checks[static_cast<std::size_t>(i)]));
+    RunOptions rr;  // the reference draws nothing: the plots are the student's
+    rr.outputDirectory = outDir;
+    refs = runAll(lab, refKeys, reference, rr);
+  }
+
+  // The table: one row per experiment.
+  std::vector<std::vector<std::string>> rows;
+  rows.push_back({"experiment", "controller", "task", "final err", "max err", "settling [s]", "peak tau", "status"});
+  bool allRan = true;
+  std::vector<std::string> notes;
+  for (std::size_t e = 0; e < lab.experiments.size(); ++e) {
+    const Experiment& ex = lab.experiments[e];
+    const RunRecord& r = runs.at(lab.defaultRun(static_cast<int>(e)).key());
+    const Json* s = r.rowSummary();
+    std::string controller = ex.controller;
+    if (controller.empty() && s && s->contains("label")) controller = (*s)["label"].get<std::string>();
+    std::vector<std::string> row{ex.name, controller.empty() ? "-" : controller, ex.task.empty() ? "-" : ex.task};
+    if (s) {
+      for (const char* k : {"final_error", "max_error", "settling_time", "peak_torque"})
+        row.push_back(formatNumber(summaryNumber(*s, k)));
+      row.push_back(s->value("status", "-"));
+      if (s->value("status", "") == "diverged") notes.push_back(ex.name + ": diverged: " + s->value("reason", ""));
+    } else {
+      for (int k = 0; k < 4; ++k) row.push_back("-");
+      row.push_back(r.ok ? "done" : "error");
+    }
+    if (!r.ok) {
+      allRan = false;
+      std::string note = ex.name + ": " + (r.kind.empty() ? "" : r.kind + ": ") + r.error;
+      if (!r.studentFault && !r.traceback.empty()) note += "\n" + r.traceback;
+      notes.push_back(note);
+    }
+    if (!r.printed.empty())
+      notes.push_back(ex.name + ": your code printed:\n" + indent(r.printed.substr(0, 1500), "  "));
+    rows.push_back(std::move(row));
+  }
+  std::vector<std::size_t> width(rows[0].size(), 0);
+  for (const auto& row : rows)
+    for (std::size_t c = 0; c < row.size(); ++c) width[c] = std::max(width[c], row[c].size());
+  for (std::size_t r = 0; r < rows.size(); ++r) {
+    out << " ";
+    for (std::size_t c = 0; c < rows[r].size(); ++c) out << " " << pad(rows[r][c], width[c] + 1);
+    out << "\n";
+  }
+  for (const std::string& n : notes) out << "\n" << indent(n, "  ");
+
+  // The lab's own summary lines.
+  if (lab.summaryRef != LUA_NOREF) {
+    lua_State* L = lab.L();
+    lua_settop(L, 0);
+    lua_rawgeti(L, LUA_REGISTRYINDEX, lab.summaryRef);
+    lua_newtable(L);
+    for (std::size_t e = 0; e < lab.experiments.size(); ++e) {
+      const RunRecord& r = runs.at(lab.defaultRun(static_cast<int>(e)).key());
+      if (!r.ok) continue;
+      pushJson(L, r.outcome);
+      lua_setfield(L, -2, lab.experiments[e].name.c_str());
+    }
+    std::string error;
+    if (protectedCall(L, 1, 1, error)) {
+      out << "\n";
+      if (lua_type(L, -1) == LUA_TSTRING) {
+        out << indent(lua_tostring(L, -1), "  ");
+      } else if (lua_type(L, -1) == LUA_TTABLE) {
+        for (lua_Integer i = 1; i <= static_cast<lua_Integer>(lua_rawlen(L, -1)); ++i) {
+          lua_rawgeti(L, -1, i);
+          if (lua_type(L, -1) == LUA_TSTRING || lua_type(L, -1) == LUA_TNUMBER) out << "  " << lua_tostring(L, -1) << "\n";
+          lua_pop(L, 1);
+        }
+      }
+    } else {
+      out << "\n  summary: " << error << "\n";
+    }
+    lua_settop(L, 0);
+  }
+
+  // The visible checks.
+  const char* green = options.colour ? "\033[32m" : "";
+  const char* red = options.colour ? "\033[31m" : "";
+  const char* yellow = options.colour ? "\033[33m" : "";
+  const char* off = options.colour ? "\033[0m" : "";
+  double score = 0, max = 0;
+  bool allPassed = true;
+  std::size_t nameWidth = 10;
+  for (int i : visible) nameWidth = std::max(nameWidth, lab.checks[static_cast<std::size_t>(i)].name.size());
+  out << "\nchecks" << (hiddenCount ? " (visible)" : "") << ":\n";
+  if (visible.empty()) out << "  (none visible)\n";
+  for (int i : visible) {
+    const Check& c = lab.checks[static_cast<std::size_t>(i)];
+    const RunKey k = lab.runOf(c);
+    const auto ref = refs.find(k.key());
+    CheckVerdict v = judge(lab, i, runs.at(k.key()), ref == refs.end() ? nullptr : &ref->second);
+    score += v.score;
+    max += v.maxScore;
+    if (!v.passed) allPassed = false;
+    const bool partial = !v.passed && v.score > 0;
+    std::string pts = fmtPoints(v.score) + "/" + fmtPoints(v.maxScore);
+    out << "  " << (v.passed ? green : partial ? yellow : red) << (v.passed ? "PASS" : partial ? "PART" : "FAIL") << off
+        << "  " << pad(pts, 7) << c.name << "\n";
+    if (!v.passed && !v.output.empty()) out << indent(v.output, "        ");
+  }
+  if (hiddenCount)
+    out << "  " << hiddenCount << " hidden check" << (hiddenCount > 1 ? "s" : "") << " (" << fmtPoints(hiddenPoints)
+        << " points) " << (hiddenCount > 1 ? "are" : "is") << " graded by `osclab grade`\n";
+  out << "\nvisible score: " << fmtPoints(score) << "/" << fmtPoints(max) << "\n";
+
+  // The files this run wrote.
+  std::vector<std::string> written;
+  std::error_code ec;
+  if (fs::is_directory(outDir, ec))
+    for (const auto& f : fs::recursive_directory_iterator(outDir, ec))
+      if (f.is_regular_file(ec) && f.last_write_time(ec) >= started - std::chrono::seconds(1))
+        written.push_back(displayPath(f.path().string()));
+  std::sort(written.begin(), written.end());
+  if (!written.empty()) {
+    out << "\nfiles written:\n";
+    for (const std::string& w : written) out << "  " << w << "\n";
+  }
+  out.flush();
+  return allPassed && allRan ? 0 : 1;
+}
+
+}  // namespace osclab::grader

@@ -1,0 +1,23 @@
+// The practice run, `osclab LAB.lua [--solution FILE]`: every experiment with its own params, a
+// table of their metrics, the visible checks with their points, the files written. The runs go
+// through the same workers and sandbox as grading, so a practice run behaves as a graded one.
+#pragma once
+
+#include <iosfwd>
+#include <string>
+
+#include "grader/lab.hpp"
+
+namespace osclab::grader {
+
+struct PracticeOptions {
+  std::string solution;         // --solution FILE; empty: the lab's reference solution
+  std::string outputDirectory;  // --out DIR; empty: out/<lab id>
+  bool colour = false;
+};
+
+/// Runs the practice run, printing to `out` (and problems to `err`). Returns the exit code:
+/// 0 every visible check passed, 1 some failed (or an experiment failed), 2 no solution to run.
+int practiceRun(const Lab& lab, const PracticeOptions& options, std::ostream& out, std::ostream& err);
+
+}  // namespace osclab::grader

@@ -1,0 +1,428 @@
+// Experiment runs in forked workers, and judging checks from their outcomes (see runner.hpp).
+#include "grader/runner.hpp"
+
+#include <cmath>
+#include <csignal>
+#include <cstdio>
+#include <cstring>
+#include <iostream>
+
+#include "grader/student_state.hpp"
+#include "grader/worker.hpp"
+#include "lua_bindings/bindings.hpp"
+#include "lua_bindings/osclab_lua.hpp"
+
+extern "C" {
+#include <lauxlib.h>
+}
+
+namespace osclab::grader {
+
+namespace {
+
+// What the lab's `student` table calls: the solution in its sandbox. The proxy remembers the
+// last error the sandbox reported, so that a failed experiment can be blamed on the student's
+// file and line even when the error passed through the bindings (a Lua controller) on its way.
+struct StudentProxy {
+  StudentState* state = nullptr;
+  bool failed = false;
+  std::string lastError, lastKind, lastFunction;
+  std::string display;  // the solution's file name, for messages that lack it (a timeout)
+};
+
+int callStudentFunction(lua_State* L) {
+  auto* proxy = static_cast<StudentProxy*>(lua_touserdata(L, lua_upvalueindex(1)));
+  const char* name = lua_tostring(L, lua_upvalueindex(2));
+  const int nargs = lua_gettop(L);
+  bool failed = false;
+  try {
+    proxy->state->call(L, name, nargs);
+  } catch (const StudentError& e) {
+    proxy->lastError = e.what();
+    proxy->lastKind = e.kindName();
+    failed = true;
+  } catch (const std::exception& e) {
+    proxy->lastError = e.what();
+    proxy->lastKind = "error";
+    failed = true;
+  }
+  if (failed) {
+    proxy->lastFunction = name;
+    if (proxy->lastError.find(proxy->display) == std::string::npos)
+      proxy->lastError += std::string(" (in ") + name + " of " + proxy->display + ")";
+    // Past the catch blocks: no C++ object of this frame is alive when lua_error jumps.
+    proxy->failed = true;
+    lua_settop(L, 0);
+    lua_pushstring(L, proxy->lastError.c_str());
+    return lua_error(L);
+  }
+  return 1;
+}
+
+int studentHas(lua_State* L) {
+  auto* proxy = static_cast<StudentProxy*>(lua_touserdata(L, lua_upvalueindex(1)));
+  const char* name = luaL_checkstring(L, 1);
+  bool has = false;
+  try {
+    has = proxy->state->has(name);
+  } catch (...) {
+    has = false;
+  }
+  lua_pushboolean(L, has);
+  return 1;
+}
+
+int studentUndeclared(lua_State* L) {
+  // __index of the student table: the lab read a function it did not declare.
+  const char* key = lua_type(L, 2) == LUA_TSTRING ? lua_tostring(L, 2) : luaL_typename(L, 2);
+  const char* declared = lua_tostring(L, lua_upvalueindex(1));
+  return luaL_error(L, "student.%s: the lab does not declare a function '%s' in functions (declared: %s)",
+                    key, key, declared);
+}
+
+void pushStudentTable(lua_State* L, const Lab& lab, StudentProxy* proxy, const Solution& solution) {
+  lua_newtable(L);
+  std::string declared;
+  for (const StudentFunction& f : lab.functions) {
+    lua_pushlightuserdata(L, proxy);
+    lua_pushstring(L, f.name.c_str());
+    lua_pushcclosure(L, callStudentFunction, 2);
+    lua_setfield(L, -2, f.name.c_str());
+    declared += (declared.empty() ? "" : ", ") + f.name;
+  }
+  lua_pushlightuserdata(L, proxy);
+  lua_pushcclosure(L, studentHas, 1);
+  lua_setfield(L, -2, "has");
+  lua_pushstring(L, solution.display.c_str());
+  lua_setfield(L, -2, "file");
+  lua_newtable(L);
+  lua_pushstring(L, declared.c_str());
+  lua_pushcclosure(L, studentUndeclared, 1);
+  lua_setfield(L, -2, "__index");
+  lua_setmetatable(L, -2);
+}
+
+std::string firstPart(const std::string& error, std::string* traceback) {
+  const auto pos = error.find("\nstack traceback:");
+  if (pos == std::string::npos) return error;
+  if (traceback) *traceback = error.substr(pos + 1);
+  return error.substr(0, pos);
+}
+
+// "labs/x.lua:12: my.lua:5: boom" -> "my.lua:5: boom" when the lab's position only says where
+// the lab called the student's code.
+std::string stripLabPosition(const std::string& message, const std::string& labDisplay) {
+  if (message.rfind(labDisplay + ":", 0) != 0) return message;
+  std::size_t p = labDisplay.size() + 1;
+  while (p < message.size() && std::isdigit(static_cast<unsigned char>(message[p]))) ++p;
+  if (p < message.size() && message[p] == ':') {
+    ++p;
+    while (p < message.size() && message[p] == ' ') ++p;
+    return message.substr(p);
+  }
+  return message;
+}
+
+std::string signalName(int sig) {
+  switch (sig) {
+    case SIGSEGV: return "SIGSEGV, a segmentation fault";
+    case SIGABRT: return "SIGABRT, an abort";
+    case SIGKILL: return "SIGKILL";
+    case SIGBUS: return "SIGBUS";
+    case SIGFPE: return "SIGFPE";
+    case SIGXCPU: return "SIGXCPU, the CPU-time limit";
+    default: return "signal " + std::to_string(sig);
+  }
+}
+
+}  // namespace
+
+Json RunRecord::toJson() const {
+  return Json{{"ok", ok},           {"outcome", outcome},     {"error", error},
+              {"kind", kind},       {"student", studentFault}, {"traceback", traceback},
+              {"printed", printed}, {"seconds", seconds}};
+}
+
+RunRecord RunRecord::fromJson(const Json& j) {
+  RunRecord r;
+  r.ok = j.value("ok", false);
+  if (j.contains("outcome")) r.outcome = j["outcome"];
+  r.error = j.value("error", "");
+  r.kind = j.value("kind", "");
+  r.studentFault = j.value("student", false);
+  r.traceback = j.value("traceback", "");
+  r.printed = j.value("printed", "");
+  r.seconds = j.value("seconds", 0.0);
+  return r;
+}
+
+const Json* RunRecord::rowSummary() const {
+  if (!ok || !outcome.is_object()) return nullptr;
+  if (outcome.contains("$result")) return &outcome;
+  auto it = outcome.find("result");
+  if (it != outcome.end() && it->is_object() && it->contains("$result")) return &*it;
+  return nullptr;
+}
+
+RunRecord runExperiment(const Lab& lab, const RunKey& key, const Solution& solution, const RunOptions& options) {
+  const Experiment& exp = lab.experiments[static_cast<std::size_t>(key.experiment)];
+  const std::string labDisplay = displayPath(lab.path());
+
+  auto job = [&]() -> std::string {
+    lua_State* L = lab.L();
+    lua_settop(L, 0);
+    if (!options.outputDirectory.empty()) lua::setOutputDirectory(L, options.outputDirectory);
+    SandboxLimits limits;
+    limits.callSeconds = lab.limits.callSeconds;
+    limits.memoryBytes = static_cast<std::size_t>(lab.limits.memoryMb * 1024 * 1024);
+    StudentState state(limits);
+    // Contexts copied into the student's state need their metatable there (until openMatrices,
+    // which the sandbox calls, registers it itself).
+    if (luaL_getmetatable(state.state(), "osclab.Context") == LUA_TNIL) lua::registerContext(state.state());
+    lua_settop(state.state(), 0);
+    Json out{{"ok", false}};
+    try {
+      state.load(solution.path, solution.display);
+    } catch (const StudentError& e) {
+      out["kind"] = e.kindName();
+      out["error"] = e.what();
+      out["student"] = true;
+      out["printed"] = state.takeOutput();
+      return dumpJson(out);
+    }
+    StudentProxy proxy;
+    proxy.state = &state;
+    proxy.display = solution.display;
+    lua_rawgeti(L, LUA_REGISTRYINDEX, exp.runRef);
+    pushStudentTable(L, lab, &proxy, solution);
+    pushJson(L, key.params);
+    lua_createtable(L, 0, 4);
+    lua_pushstring(L, key.name.c_str());
+    lua_setfield(L, -2, "name");
+    lua_pushboolean(L, options.plots);
+    lua_setfield(L, -2, "plots");
+    lua_pushboolean(L, options.grading);
+    lua_setfield(L, -2, "grading");
+    lua_pushstring(L, solution.reference ? "reference" : "student");
+    lua_setfield(L, -2, "solution");
+    std::string error;
+    const bool ok = protectedCall(L, 3, 1, error);
+    out["printed"] = state.takeOutput();
+    if (!ok) {
+      std::string traceback;
+      std::string message = stripLabPosition(firstPart(error, &traceback), labDisplay);
+      if (proxy.failed) {
+        // The solution failed inside a call: blame it, keeping what the lab or bindings added.
+        if (message.find(proxy.lastError) == std::string::npos) message = proxy.lastError;
+        // The bindings name a C closure by its (absent) source; the student knows it by name.
+        const std::string anonymous = "'function defined at [C]:-1'";
+        if (auto p = message.find(anonymous); p != std::string::npos)
+          message.replace(p, anonymous.size(), "'" + proxy.lastFunction + "'");
+        out["kind"] = proxy.lastKind;
+        out["student"] = true;
+      } else {
+        out["kind"] = solution.reference ? "lab error" : "error";
+        out["student"] = !solution.reference && message.find(solution.display) != std::string::npos;
+        out["traceback"] = traceback;
+      }
+      out["error"] = message;
+      return dumpJson(out);
+    }
+    try {
+      out["outcome"] = toJson(L, -1, "outcome");
+    } catch (const std::exception& e) {
+      out["kind"] = "lab error";
+      out["error"] = labDisplay + ": experiment '" + exp.name + "' returned a bad outcome: " + e.what();
+      return dumpJson(out);
+    }
+    out["ok"] = true;
+    lua_settop(L, 0);
+    return dumpJson(out);
+  };
+
+  WorkerLimits wl;
+  wl.wallSeconds = exp.seconds > 0 ? exp.seconds : lab.limits.seconds;
+  wl.cpuSeconds = wl.wallSeconds;
+  wl.forbidWritesAndProcesses = !options.allowWrites;
+  if (options.allowWrites) wl.maxFileBytes = std::size_t(1) << 30;  // plots, CSVs, GIFs
+  wl.silenceStdio = options.quiet;
+
+  // A fork copies unflushed buffers; flush so the child cannot print them a second time.
+  std::cout.flush();
+  std::cerr.flush();
+  std::fflush(nullptr);
+
+  RunRecord r;
+  WorkerOutcome w;
+  try {
+    w = runIsolated(job, wl);
+  } catch (const std::exception& e) {
+    r.kind = "grader error";
+    r.error = std::string("could not start a worker process: ") + e.what();
+    return r;
+  }
+  r.seconds = w.seconds;
+  const std::string who = solution.reference ? "the reference solution's run" : "the run";
+  switch (w.status) {
+    case WorkerOutcome::Status::Ok: {
+      Json j = Json::parse(w.payload, nullptr, false);
+      if (j.is_discarded()) {
+        r.kind = "grader error";
+        r.error = "the worker's answer could not be read";
+        return r;
+      }
+      double secs = r.seconds;
+      r = RunRecord::fromJson(j);
+      r.seconds = secs;
+      return r;
+    }
+    case WorkerOutcome::Status::TimedOut: {
+      char buf[64];
+      std::snprintf(buf, sizeof buf, "%g", wl.wallSeconds);
+      r.kind = "timeout";
+      r.error = who + " of experiment '" + exp.name + "' did not finish within " + buf +
+                " s and was stopped (an endless loop, or far too much work per call?)";
+      break;
+    }
+    case WorkerOutcome::Status::Crashed:
+      r.kind = "crashed";
+      r.error = who + " of experiment '" + exp.name + "' crashed the worker process (" +
+                signalName(w.signal) + "); only this experiment's checks are affected";
+      break;
+    case WorkerOutcome::Status::OutputTooLarge:
+      r.kind = "output too large";
+      r.error = who + " of experiment '" + exp.name + "' produced an outcome larger than the limit";
+      break;
+    case WorkerOutcome::Status::Failed:
+      r.kind = w.studentError ? "error" : "grader error";
+      r.error = w.message;
+      break;
+  }
+  r.studentFault = !solution.reference;
+  return r;
+}
+
+std::map<std::string, RunRecord> runAll(const Lab& lab, const std::vector<RunKey>& keys,
+                                        const Solution& solution, const RunOptions& options) {
+  std::map<std::string, RunRecord> out;
+  for (const RunKey& k : keys) {
+    const std::string id = k.key();
+    if (out.count(id)) continue;
+    out[id] = runExperiment(lab, k, solution, options);
+  }
+  return out;
+}
+
+namespace {
+
+// A check function is the lab's code, but it judges data a student's run produced: bound its
+// work so an unlucky outcome cannot make the grader loop.
+constexpr int kHookInterval = 100000;
+constexpr int kMaxHookTicks = 20000;  // 2e9 instructions
+int g_hookTicks = 0;
+
+void checkBudgetHook(lua_State* L, lua_Debug*) {
+  if (++g_hookTicks > kMaxHookTicks) luaL_error(L, "the check function ran too long (2e9 instructions)");
+}
+
+}  // namespace
+
+CheckVerdict judge(const Lab& lab, int checkIndex, const RunRecord& student, const RunRecord* reference) {
+  const Check& c = lab.checks[static_cast<std::size_t>(checkIndex)];
+  CheckVerdict v;
+  v.index = checkIndex;
+  v.maxScore = c.points;
+  const std::string failHead = "Test Failed: " + (c.message.empty() ? c.name : c.message);
+  auto withPrinted = [&](std::string s) {
+    if (!student.printed.empty()) {
+      std::string p = student.printed.substr(0, 2000);
+      s += "\nYour code printed:\n" + p + (student.printed.size() > 2000 ? "\n..." : "");
+    }
+    return s;
+  };
+  if (!student.ok) {
+    v.output = withPrinted(failHead + "\n" + student.error);
+    return v;
+  }
+  if (c.usesReference && (!reference || !reference->ok)) {
+    v.graderProblem = true;
+    v.output = "Not graded: the reference solution's run of this experiment failed, which is a problem "
+               "of the lab, not of your code (tell your instructor): " +
+               (reference ? reference->error : std::string("it was not run"));
+    return v;
+  }
+  lua_State* L = lab.L();
+  lua_settop(L, 0);
+  // A fresh verdict log for osclab.expect.all.
+  if (lua_getfield(L, LUA_REGISTRYINDEX, "osclab.expect_reset") == LUA_TFUNCTION) {
+    std::string ignored;
+    protectedCall(L, 0, 0, ignored);
+  } else {
+    lua_pop(L, 1);
+  }
+  lua_rawgeti(L, LUA_REGISTRYINDEX, c.checkRef);
+  pushJson(L, student.outcome);
+  if (reference && c.usesReference)
+    pushJson(L, reference->outcome);
+  else
+    lua_pushnil(L);
+  lua_rawgeti(L, LUA_REGISTRYINDEX, c.tableRef);
+  g_hookTicks = 0;
+  lua_sethook(L, checkBudgetHook, LUA_MASKCOUNT, kHookInterval);
+  std::string error;
+  const bool ok = protectedCall(L, 3, 2, error);
+  lua_sethook(L, nullptr, 0, 0);
+  if (!ok) {
+    v.output = withPrinted(failHead + "\nThe check could not judge this run: " + firstPart(error, nullptr));
+    lua_settop(L, 0);
+    return v;
+  }
+  double fraction = 0;
+  std::string problem;
+  if (lua_type(L, -2) == LUA_TBOOLEAN) {
+    fraction = lua_toboolean(L, -2) ? 1.0 : 0.0;
+  } else if (lua_type(L, -2) == LUA_TNUMBER) {
+    fraction = lua_tonumber(L, -2);
+    if (!(fraction >= 0 && fraction <= 1)) {
+      problem = "the check returned " + formatNumber(fraction) + ", expected true/false or a number in [0, 1]";
+      fraction = 0;
+    }
+  } else {
+    problem = std::string("the check returned ") + luaL_typename(L, -2) +
+              ", expected true/false or a number in [0, 1]";
+  }
+  std::string detail;
+  if (lua_type(L, -1) == LUA_TSTRING || lua_type(L, -1) == LUA_TNUMBER) detail = lua_tostring(L, -1);
+  lua_settop(L, 0);
+  if (!problem.empty()) {
+    v.graderProblem = true;
+    v.output = failHead + "\n" + problem;
+    return v;
+  }
+  v.score = c.points * fraction;
+  v.passed = fraction >= 1.0;
+  if (v.passed) {
+    v.output = detail;
+  } else if (fraction > 0) {
+    char pct[32];
+    std::snprintf(pct, sizeof pct, "%.0f%%", fraction * 100);
+    v.output = withPrinted("Partial credit (" + std::string(pct) + "): " +
+                           (c.message.empty() ? c.name : c.message) + (detail.empty() ? "" : "\n" + detail));
+  } else {
+    v.output = withPrinted(failHead + (detail.empty() ? "" : "\n" + detail));
+  }
+  return v;
+}
+
+std::string formatNumber(double x) {
+  if (std::isnan(x)) return "-";
+  if (std::isinf(x)) return x > 0 ? "inf" : "-inf";
+  char buf[32];
+  if (x != 0 && (std::abs(x) < 1e-2 || std::abs(x) >= 1e5))
+    std::snprintf(buf, sizeof buf, "%.2e", x);
+  else
+    std::snprintf(buf, sizeof buf, "%.3g", x);
+  return buf;
+}
+
+}  // namespace osclab::grader

@@ -1,0 +1,71 @@
+// Running a lab's experiments: each run in a forked worker (grader/worker.hpp) with the solution
+// in a fresh sandboxed lua_State (grader/student_state.hpp); the outcome comes back as JSON.
+// The same code serves the practice run (`osclab LAB.lua`) and grading (`osclab grade`).
+#pragma once
+
+#include <iosfwd>
+#include <map>
+#include <string>
+#include <vector>
+
+#include "grader/lab.hpp"
+
+namespace osclab::grader {
+
+/// A solution to run: a file and the name it is shown (and blamed) under.
+struct Solution {
+  std::string path;
+  std::string display;           // "my03.lua": error messages name this file
+  bool reference = false;        // the lab's reference solution
+};
+
+struct RunOptions {
+  bool plots = false;            // run.plots: practice runs draw, grading does not
+  bool grading = false;          // run.grading
+  bool allowWrites = false;      // the worker may write files and start gnuplot (practice runs)
+  bool quiet = true;             // the worker's stdout/stderr go to /dev/null
+  std::string outputDirectory;   // where relative output paths of the lab land
+};
+
+/// One experiment run as the main process sees it.
+struct RunRecord {
+  bool ok = false;
+  Json outcome;                  // ok: the plain outcome (Results replaced by summaries)
+  std::string error;             // !ok: what went wrong, as shown to the student
+  std::string kind;              // !ok: "syntax error", "runtime error", "timeout", "crashed", "lab error", ...
+  bool studentFault = false;     // the error came from the solution (or its sandbox)
+  std::string traceback;         // lab errors: the lab's frames
+  std::string printed;           // the solution's captured print output
+  double seconds = 0;
+
+  Json toJson() const;
+  static RunRecord fromJson(const Json& j);
+  /// The Result summary that gives the experiment's table row: the outcome itself or outcome.result.
+  const Json* rowSummary() const;
+};
+
+/// Runs `key` of `lab` with `solution` in a forked worker. Never throws for anything the
+/// solution or the lab's experiment does.
+RunRecord runExperiment(const Lab& lab, const RunKey& key, const Solution& solution, const RunOptions& options);
+
+/// Runs each distinct key once (in order), returning records by RunKey::key().
+std::map<std::string, RunRecord> runAll(const Lab& lab, const std::vector<RunKey>& keys,
+                                        const Solution& solution, const RunOptions& options);
+
+/// A judged check.
+struct CheckVerdict {
+  int index = 0;                 // into lab.checks
+  double score = 0, maxScore = 0;
+  bool passed = false;
+  bool graderProblem = false;    // the check function or the reference failed: not the student's doing
+  std::string output;            // "Test Failed: ...\n<detail>" or the detail of a pass
+};
+
+/// Judges check `c` in the lab's state from the student's run and (if it uses one) the
+/// reference's run. Never throws; a failing check function fails the check.
+CheckVerdict judge(const Lab& lab, int checkIndex, const RunRecord& student, const RunRecord* reference);
+
+/// Numbers for tables: "1.23e-03", "0.842", "nan" -> "-".
+std::string formatNumber(double x);
+
+}  // namespace osclab::grader

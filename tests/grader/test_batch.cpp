@@ -1,0 +1,107 @@
+// A class at once: a folder of submissions, some broken, hanging or crashing, none stopping
+// the batch; one gradebook row per student.
+#include <catch2/catch.hpp>
+
+#include <sstream>
+
+#include "grader/grading.hpp"
+#include "support.hpp"
+
+using namespace osclab::grader;
+using osclab::test::fixture;
+using osclab::test::readText;
+using osclab::test::TempDir;
+using osclab::test::writeText;
+using Catch::Matchers::Contains;
+
+namespace {
+
+std::vector<std::vector<std::string>> parseCsv(const std::string& text) {
+  std::vector<std::vector<std::string>> rows(1);
+  std::string field;
+  bool quoted = false, any = false;
+  for (std::size_t i = 0; i < text.size(); ++i) {
+    const char c = text[i];
+    if (quoted) {
+      if (c == '"' && i + 1 < text.size() && text[i + 1] == '"') { field += '"'; ++i; }
+      else if (c == '"') quoted = false;
+      else field += c;
+    } else if (c == '"') {
+      quoted = true;
+    } else if (c == ',') {
+      rows.back().push_back(field); field.clear();
+    } else if (c == '\n') {
+      rows.back().push_back(field); field.clear(); rows.emplace_back();
+    } else {
+      field += c;
+    }
+    any = true;
+  }
+  if (rows.back().empty()) rows.pop_back();
+  (void)any;
+  return rows;
+}
+
+}  // namespace
+
+TEST_CASE("a folder of submissions: every student gets a row, broken ones say why", "[batch]") {
+  auto lab = Lab::load(fixture("mini_lab.lua"));
+  TempDir dir;
+  const std::string subs = dir / "class";
+  writeText(subs + "/alice/mini_lab.lua", readText(fixture("mini_solution.lua")));
+  writeText(subs + "/bob/solution.lua", readText(fixture("subs/syntax_error.lua")));
+  writeText(subs + "/carol/mine.lua", readText(fixture("subs/hangs.lua")));
+  writeText(subs + "/dave.lua", readText(fixture("subs/crashes.lua")));
+  std::filesystem::create_directories(subs + "/erin");  // submitted nothing
+  BatchOptions o;
+  o.jobs = 2;
+  o.gradebook = dir / "grades.csv";
+  o.outputDirectory = dir / "out";
+  o.progress = false;
+  const auto rows = gradeBatch(*lab, subs, o);
+  REQUIRE(rows.size() == 5);
+  CHECK(rows[0].student == "alice");
+  CHECK(rows[0].report.score == 10);
+  CHECK(rows[0].status == "graded");
+  CHECK(rows[1].student == "bob");
+  CHECK(rows[1].report.score == 0);
+  CHECK_THAT(rows[1].reason, Contains("solution.lua:4:"));
+  CHECK(rows[2].student == "carol");
+  CHECK(rows[2].report.score == 6);
+  CHECK(rows[3].student == "dave");
+  CHECK(rows[3].report.score == 6);
+  CHECK_THAT(rows[3].reason, Contains("crashed"));
+  CHECK(rows[4].student == "erin");
+  CHECK(rows[4].status == "not graded");
+  CHECK_THAT(rows[4].reason, Contains("holds no .lua file"));
+
+  const auto csv = parseCsv(readText(dir / "grades.csv"));
+  REQUIRE(csv.size() == 6);
+  CHECK(csv[0][0] == "student");
+  CHECK(csv[0][2] == "score");
+  CHECK(csv[0].size() == 6 + lab->checks.size());
+  for (const auto& row : csv) CHECK(row.size() == csv[0].size());
+  CHECK(csv[1][0] == "alice");
+  CHECK(csv[1][2] == "10");
+  CHECK(csv[1][3] == "10");
+  CHECK(csv[3][0] == "carol");
+  CHECK(csv[3][2] == "6");
+  CHECK(csv[5][4] == "not graded");
+}
+
+TEST_CASE("a submission that outlives the batch's time limit is stopped and gets a row", "[batch]") {
+  auto lab = Lab::load(fixture("mini_lab.lua"));
+  TempDir dir;
+  writeText(dir / "class/slow/s.lua", readText(fixture("subs/hangs.lua")));
+  BatchOptions o;
+  o.jobs = 1;
+  o.gradebook = dir / "grades.csv";
+  o.progress = false;
+  o.submissionSeconds = 1.0;  // less than the sandbox's per-call deadline: the batch's timer fires
+  const auto rows = gradeBatch(*lab, dir / "class", o);
+  REQUIRE(rows.size() == 1);
+  CHECK(rows[0].student == "slow");
+  CHECK(rows[0].status == "timeout");
+  CHECK(rows[0].report.score == 0);
+  CHECK_THAT(rows[0].reason, Contains("was stopped"));
+}

@@ -1,0 +1,148 @@
+// Grading one submission: every check in its worker, partial credit, broken submissions losing
+// only what they break, and the same verdicts twice.
+#include <catch2/catch.hpp>
+
+#include <regex>
+
+#include "grader/grading.hpp"
+#include "support.hpp"
+
+using namespace osclab::grader;
+using osclab::test::fixture;
+using osclab::test::TempDir;
+using Catch::Matchers::Contains;
+
+namespace {
+
+GradeReport grade(const Lab& lab, const std::string& file) {
+  Solution s{file, std::filesystem::path(file).filename().string(), false};
+  TempDir out;
+  return gradeSubmission(lab, s, computeReferences(lab, out.path.string()), out.path.string());
+}
+
+const CheckReport& check(const GradeReport& r, const std::string& name) {
+  for (const auto& c : r.checks)
+    if (c.name == name) return c;
+  FAIL("no check named " << name);
+  throw;
+}
+
+double scoreOf(const GradeReport& r, const std::vector<std::string>& names) {
+  double s = 0;
+  for (const auto& n : names) s += check(r, n).score;
+  return s;
+}
+
+const std::vector<std::string> kArith = {"adds", "adds twice", "adds other numbers"};
+const std::vector<std::string> kVector = {"scales like the reference", "scales by another factor"};
+const std::vector<std::string> kControl = {"settles", "settles fast (partial credit)"};
+
+}  // namespace
+
+TEST_CASE("the reference solution gets full marks, hidden checks included", "[grading]") {
+  auto lab = Lab::load(fixture("mini_lab.lua"));
+  GradeReport r = grade(*lab, fixture("mini_solution.lua"));
+  INFO(textReport(r, false));
+  CHECK(r.graded);
+  CHECK(r.maxScore == 10);
+  CHECK(r.score == 10);
+  CHECK(r.fullMarks());
+  CHECK(r.problem.empty());
+  for (const auto& c : r.checks) CHECK(c.passed);
+  CHECK(check(r, "adds").number == "1.1");
+  CHECK(check(r, "adds other numbers").number == "1.3");
+  CHECK(check(r, "settles").number == "3.1");
+  CHECK(check(r, "adds other numbers").visibility == "hidden");
+}
+
+TEST_CASE("the starter gets nothing for what it leaves undone", "[grading]") {
+  auto lab = Lab::load(fixture("mini_lab.lua"));
+  GradeReport r = grade(*lab, fixture("mini_starter.lua"));
+  INFO(textReport(r, false));
+  CHECK(r.score == 0);
+  // The failure says what was expected and what was seen.
+  CHECK_THAT(check(r, "adds").output, Contains("Test Failed: add(a, b) should return a + b") &&
+                                          Contains("add(2, 3): expected 5 ± 1e-12, seen 0"));
+  CHECK_THAT(check(r, "scales like the reference").output, Contains("expected [3, 6] ± 1e-12, seen [0, 0]"));
+}
+
+TEST_CASE("a broken submission loses what it breaks and keeps the rest", "[grading][broken]") {
+  auto lab = Lab::load(fixture("mini_lab.lua"));
+
+  SECTION("a syntax error: zero everywhere, the message names the file and line") {
+    GradeReport r = grade(*lab, fixture("subs/syntax_error.lua"));
+    CHECK(r.score == 0);
+    for (const auto& c : r.checks) CHECK_THAT(c.output, Contains("syntax_error.lua:4:"));
+    CHECK_THAT(r.problem, Contains("syntax_error.lua:4:"));
+  }
+  SECTION("a missing function: zero for the checks that call it, full marks for the rest") {
+    GradeReport r = grade(*lab, fixture("subs/missing_scale.lua"));
+    INFO(textReport(r, false));
+    CHECK(scoreOf(r, kVector) == 0);
+    CHECK(scoreOf(r, kArith) == 4);
+    CHECK(scoreOf(r, kControl) == 3);
+    CHECK(r.score == 7);
+    CHECK_THAT(check(r, "scales like the reference").output, Contains("scale"));
+  }
+  SECTION("a wrong return type: zero for what it affects, with what was wrong") {
+    GradeReport r = grade(*lab, fixture("subs/wrong_type.lua"));
+    INFO(textReport(r, false));
+    CHECK(scoreOf(r, kVector) == 0);
+    CHECK(r.score == 7);
+    CHECK_THAT(check(r, "scales like the reference").output, Contains("function"));
+  }
+  SECTION("a runtime error inside a controller: that experiment fails with the student's file:line") {
+    GradeReport r = grade(*lab, fixture("subs/runtime_error.lua"));
+    INFO(textReport(r, false));
+    CHECK(scoreOf(r, kControl) == 0);
+    CHECK(r.score == 7);
+    CHECK_THAT(check(r, "settles").output, Contains("runtime_error.lua:5:"));
+  }
+  SECTION("an endless loop: stopped, zero for its checks, the others graded") {
+    GradeReport r = grade(*lab, fixture("subs/hangs.lua"));
+    INFO(textReport(r, false));
+    CHECK(scoreOf(r, kArith) == 0);
+    CHECK(r.score == 6);
+    CHECK_THAT(check(r, "adds").output, Contains("timeout") && Contains("hangs.lua") && Contains("add"));
+  }
+  SECTION("a crashed worker costs only that experiment's checks") {
+    GradeReport r = grade(*lab, fixture("subs/crashes.lua"));
+    INFO(textReport(r, false));
+    CHECK(scoreOf(r, kArith) == 0);
+    CHECK(r.score == 6);
+    CHECK_THAT(check(r, "adds").output, Contains("crashed"));
+  }
+  SECTION("partial credit: a slow but correct controller gets half of the settling-time check") {
+    GradeReport r = grade(*lab, fixture("subs/slow_pd.lua"));
+    INFO(textReport(r, false));
+    CHECK(check(r, "settles").score == 2);
+    CHECK(check(r, "settles fast (partial credit)").score == 0.5);
+    CHECK_THAT(check(r, "settles fast (partial credit)").output, Contains("Partial credit (50%)"));
+    CHECK(r.score == 9.5);
+  }
+}
+
+TEST_CASE("grading the same submission twice gives identical results apart from timings", "[grading][determinism]") {
+  auto lab = Lab::load(fixture("mini_lab.lua"));
+  for (const char* file : {"mini_solution.lua", "subs/slow_pd.lua", "subs/missing_scale.lua"}) {
+    GradeReport a = grade(*lab, fixture(file)), b = grade(*lab, fixture(file));
+    auto strip = [](std::string json) {
+      return std::regex_replace(json, std::regex("\"execution_time\": [0-9.e+-]+"), "\"execution_time\": T");
+    };
+    CHECK(strip(resultsJson(a)) == strip(resultsJson(b)));
+    CHECK(a.score == b.score);
+  }
+}
+
+TEST_CASE("a submission folder: its only .lua file, or the one named after the lab", "[grading]") {
+  auto lab = Lab::load(fixture("mini_lab.lua"));
+  TempDir dir;
+  CHECK_THROWS_WITH(findSolutionFile(*lab, dir.path.string()), Contains("holds no .lua file"));
+  osclab::test::writeText(dir / "notes.lua", "return {}");
+  CHECK(findSolutionFile(*lab, dir.path.string()) == dir / "notes.lua");
+  osclab::test::writeText(dir / "other.lua", "return {}");
+  CHECK_THROWS_WITH(findSolutionFile(*lab, dir.path.string()), Contains("several .lua files (notes.lua, other.lua)"));
+  osclab::test::writeText(dir / "mini_lab.lua", "return {}");
+  CHECK(findSolutionFile(*lab, dir.path.string()) == dir / "mini_lab.lua");
+  CHECK_THROWS_WITH(findSolutionFile(*lab, dir / "absent"), Contains("no such file or folder"));
+}

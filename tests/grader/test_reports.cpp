@@ -1,0 +1,142 @@
+// The formats users' tools read: Gradescope's results.json and JUnit XML, checked by parsing them.
+#include <catch2/catch.hpp>
+
+#include <nlohmann/json.hpp>
+#include <set>
+
+#include "grader/grading.hpp"
+#include "support.hpp"
+
+using namespace osclab::grader;
+using osclab::test::fixture;
+using osclab::test::TempDir;
+using Catch::Matchers::Contains;
+
+namespace {
+
+GradeReport gradeFile(const Lab& lab, const std::string& file) {
+  Solution s{file, std::filesystem::path(file).filename().string(), false};
+  TempDir out;
+  return gradeSubmission(lab, s, computeReferences(lab, out.path.string()), out.path.string());
+}
+
+void checkTopLevel(const nlohmann::json& j) {
+  for (const char* key : {"score", "execution_time", "output", "output_format", "test_output_format", "visibility",
+                          "stdout_visibility", "extra_data", "tests", "leaderboard"})
+    CHECK(j.contains(key));
+  CHECK(j["score"].is_number());
+  CHECK(j["execution_time"].is_number());
+  CHECK(j["output"].is_string());
+  CHECK(j["tests"].is_array());
+  CHECK(j["leaderboard"].is_array());
+  CHECK(j["extra_data"].is_object());
+  const std::set<std::string> formats = {"text", "html", "simple_format", "md", "ansi"};
+  CHECK(formats.count(j["output_format"].get<std::string>()));
+  CHECK(formats.count(j["test_output_format"].get<std::string>()));
+}
+
+}  // namespace
+
+TEST_CASE("results.json has Gradescope's keys at the top and in every test", "[reports][json]") {
+  auto lab = Lab::load(fixture("mini_lab.lua"));
+  GradeReport r = gradeFile(*lab, fixture("subs/missing_scale.lua"));
+  const nlohmann::json j = nlohmann::json::parse(resultsJson(r));
+  checkTopLevel(j);
+  CHECK(j["score"] == 7);
+  REQUIRE(j["tests"].size() == lab->checks.size());
+  const std::set<std::string> visibilities = {"hidden", "after_due_date", "after_published", "visible"};
+  double sum = 0;
+  std::set<std::string> numbers;
+  for (const auto& t : j["tests"]) {
+    for (const char* key : {"score", "max_score", "status", "name", "number", "output", "output_format", "tags",
+                            "visibility", "extra_data"})
+      CHECK(t.contains(key));
+    CHECK((t["status"] == "passed" || t["status"] == "failed"));
+    CHECK(visibilities.count(t["visibility"].get<std::string>()));
+    CHECK(t["score"].get<double>() <= t["max_score"].get<double>());
+    CHECK(t["tags"].is_array());
+    numbers.insert(t["number"].get<std::string>());
+    sum += t["score"].get<double>();
+  }
+  CHECK(numbers.size() == lab->checks.size());  // numbers are unique
+  CHECK(sum == j["score"].get<double>());
+  CHECK(j["tests"][3]["status"] == "failed");
+  CHECK(j["tests"][3]["max_score"] == 2);
+  CHECK(j["tests"][2]["visibility"] == "hidden");
+  CHECK(j["tests"][4]["visibility"] == "after_due_date");
+  CHECK_THAT(j["tests"][3]["output"].get<std::string>(), Contains("Test Failed:"));
+}
+
+TEST_CASE("results.json for a grader failure still has every key, score 0 and the reason", "[reports][json]") {
+  const nlohmann::json j = nlohmann::json::parse(failureResultsJson("the lab script failed to load: x.lua:3: boom"));
+  checkTopLevel(j);
+  CHECK(j["score"] == 0);
+  CHECK_THAT(j["output"].get<std::string>(), Contains("x.lua:3: boom"));
+}
+
+TEST_CASE("a submission that cannot be graded gets a zero for every check, saying why", "[reports][json]") {
+  auto lab = Lab::load(fixture("mini_lab.lua"));
+  GradeReport r = ungradedReport(*lab, "empty/", "the submission holds no .lua file");
+  const nlohmann::json j = nlohmann::json::parse(resultsJson(r));
+  checkTopLevel(j);
+  CHECK(j["score"] == 0);
+  CHECK(j["tests"].size() == lab->checks.size());
+  for (const auto& t : j["tests"]) {
+    CHECK(t["score"] == 0);
+    CHECK_THAT(t["output"].get<std::string>(), Contains("holds no .lua file"));
+  }
+}
+
+TEST_CASE("JUnit XML is well formed with points in properties", "[reports][junit]") {
+  auto lab = Lab::load(fixture("mini_lab.lua"));
+  GradeReport r = gradeFile(*lab, fixture("subs/missing_scale.lua"));
+  std::string error;
+  const auto elements = osclab::test::parseXml(junitXml(r), error);
+  REQUIRE(error.empty());
+  int suites = 0, cases = 0, failures = 0, points = 0;
+  for (const auto& e : elements) {
+    if (e.path == "testsuites") {
+      CHECK(e.attribute("tests") == "7");
+      CHECK(e.attribute("failures") == "2");
+    }
+    if (e.path == "testsuites/testsuite") {
+      ++suites;
+      CHECK(e.attribute("name") == "mini_lab");
+      CHECK(e.attribute("tests") == "7");
+      CHECK(e.attribute("failures") == "2");
+      CHECK(e.attribute("errors") == "0");
+      CHECK(e.attribute("time") != "<none>");
+    }
+    if (e.path == "testsuites/testsuite/testcase") {
+      ++cases;
+      CHECK(e.attribute("classname").rfind("mini_lab.", 0) == 0);
+      CHECK(e.attribute("time") != "<none>");
+    }
+    if (e.path == "testsuites/testsuite/testcase/failure") {
+      ++failures;
+      CHECK(e.attribute("type") == "check");
+      CHECK_THAT(e.attribute("message"), Contains("Test Failed:"));
+    }
+    if (e.path == "testsuites/testsuite/testcase/properties/property" && e.attribute("name") == "max_points") ++points;
+  }
+  CHECK(suites == 1);
+  CHECK(cases == 7);
+  CHECK(failures == 2);
+  CHECK(points == 7);
+}
+
+TEST_CASE("JUnit XML escapes what a student's code prints", "[reports][junit]") {
+  GradeReport r;
+  r.labId = "x";
+  r.title = "T & <T>";
+  CheckReport c;
+  c.name = "a \"quoted\" <name>";
+  c.output = "Test Failed: 1 < 2 & \x01 bell";
+  c.printed = "</system-out><injected/>";
+  c.maxScore = 1;
+  r.checks.push_back(c);
+  std::string error;
+  const auto elements = osclab::test::parseXml(junitXml(r), error);
+  REQUIRE(error.empty());
+  for (const auto& e : elements) CHECK(e.name != "injected");
+}
