@@ -383,3 +383,30 @@ TEST_CASE("joint controllers check their gains", "[gains]") {
   CHECK_THROWS_WITH(run(twoLinkArm(), *pd, twoLinkArm(), setPoint(TrajectorySpace::Task, v2(1, 1)), v2(0, 0), 0.1),
                     Contains("JointPD: needs a joint-space trajectory (desired q), got a task-space one"));
 }
+
+TEST_CASE("joint-based architecture: an unreachable x_d is reported once per excursion", "[joint_space_ik][singularity]") {
+  // The path leaves the workspace (|x| > l1 + l2 = 2) twice. Outside, IK points the stretched arm
+  // at x_d (q2 = 0, where J is singular too): one "ik_failed" and one "singularity" per excursion,
+  // finite torques throughout. Re-entering from the stretch, q2_d(t) ~ sqrt(t) has an unbounded
+  // rate (qd_d = J^-1 xd_d): the damped inverse keeps qd_d finite there.
+  const ArmDescription arm = twoLinkArm();
+  const TrajectoryPtr path = viaPoints(TrajectorySpace::Task, {v2(1.2, 0.6), v2(2.2, 0.3), v2(1.2, 0.6), v2(2.3, 0.0), v2(1.3, 0.4)},
+                                       {0.0, 1.0, 2.0, 3.0, 4.0});
+  JointSpaceIKGains g;
+  g.kp = v1(100), g.kv = v1(20);
+  g.singularity.method = SingularityHandling::Method::DampedLeastSquares;
+  JointSpaceIK c(g);
+  Model model(arm);
+  bool reached = false;
+  const Vec q0 = c.inverseKinematics(model, v2(1.2, 0.6), v2(0, 0), reached);
+  REQUIRE(reached);
+  const SimulationResult r = run(arm, c, arm, path, q0, 5.0);
+  INFO("status reason: " << r.reason);
+  REQUIRE(r.status == RunStatus::Completed);
+  int ikFailed = 0, singular = 0;
+  for (const Event& e : r.events) ikFailed += e.kind == "ik_failed", singular += e.kind == "singularity";
+  CHECK(ikFailed == 2);
+  CHECK(singular == 2);
+  CHECK(r.recording.matrix("tau_cmd").allFinite());
+  CHECK(r.metrics.finalError <= 1e-3);  // back inside, it tracks again
+}
