@@ -58,6 +58,14 @@ local function gaussian_source(seed)
   end
 end
 
+--- Draws a run's plots (practice runs only). A plot that cannot be drawn does not fail the
+--- experiment: the reason comes back and the summary prints it.
+local function draw(run, plots)
+  if not run.plots then return nil end
+  local ok, err = pcall(plots)
+  return not ok and tostring(err) or nil
+end
+
 -- ---- Experiments -----------------------------------------------------------------------------
 
 --- Experiment 1: the student's IK through forward kinematics, both branches.
@@ -107,6 +115,7 @@ end
 --- p.mode: "analytic" (the student's qdd_d), "one_difference" (backward difference of the
 --- student's qd_d), "positions" (qd_d and qdd_d both differenced from the student's q_d).
 local function circle(student, p, run)
+  local skipped = {}                   -- why plots could not be drawn, if they could not
   local T = 1 / p.rate
   local traj = osclab.circle{ centre = vec(p.centre), radius = p.radius, period = p.period }
   local x0, xd0, xdd0 = traj:at(0)
@@ -167,14 +176,14 @@ local function circle(student, p, run)
       end
     end
   end
-  if run.plots and osclab.plot then
+  skipped[#skipped + 1] = draw(run, function()
+    res:csv(run.name .. ".csv")
     res:plot_xy{ title = p.label .. ": the tip on the circle", file = run.name .. "_xy.png" }
     res:plot{ "e", title = p.label .. ": tip error x_d - x [m]", file = run.name .. "_error.png" }
-    res:plot{ "q", "q_d", title = p.label .. ": q and q_d", file = run.name .. "_q.png" }
+    res:plot{ "q", title = p.label .. ": joint angles", file = run.name .. "_q.png" }
     res:plot{ "tau_cmd", title = p.label .. ": commanded torques", file = run.name .. "_tau.png" }
-    res:csv(run.name .. ".csv")
-  end
-  return {
+  end)
+  return { plots_skipped = skipped[1],
     result = res,
     rms_tip_error = math.sqrt(sum_e2 / math.max(n, 1)), max_tip_error = max_e,
     torque_chatter = math.sqrt(sum_dtau2 / math.max(nd, 1)),
@@ -215,7 +224,7 @@ local function round_trip_check(out, _, c)
 end
 
 local function branch_check(out)
-  if out.wrong_branch == 0 then return true end
+  if out.wrong_branch == 0 then return true, "every call returned the branch asked for" end
   return false, string.format("%d of %d calls returned the other branch; first: %s",
                               out.wrong_branch, out.cases, out.first_wrong)
 end
@@ -341,6 +350,12 @@ return osclab.lab{
   },
 
   summary = function(outcomes)
+    local notes = {}
+    for name, out in pairs(outcomes) do
+      if type(out) == "table" and out.plots_skipped then
+        notes[#notes + 1] = "plots of " .. name .. " skipped: " .. out.plots_skipped
+      end
+    end
     local lines = { "", "Differencing on the circle (after the first 0.25 s):",
       string.format("  %-34s %12s %12s %14s %10s %14s", "variant", "rms tip [m]", "max tip [m]",
                     "qdd_d rms err", "lag [T]", "chatter [N m]") }
@@ -353,6 +368,8 @@ return osclab.lab{
           o.rms_tip_error, o.max_tip_error, o.qdd_rms_error, o.lag / o.period, o.torque_chatter)
       end
     end
+    table.sort(notes)
+    for _, n in ipairs(notes) do lines[#lines + 1] = n end
     return lines
   end,
 }
