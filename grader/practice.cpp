@@ -1,7 +1,10 @@
 // The practice run (see practice.hpp).
 #include "grader/practice.hpp"
 
+#include <unistd.h>
+
 #include <algorithm>
+#include <cstdio>
 #include <chrono>
 #include <cmath>
 #include <filesystem>
@@ -105,7 +108,15 @@ int practiceRun(const Lab& lab, const PracticeOptions& options, std::ostream& ou
       hiddenPoints += lab.checks[i].points;
     }
   }
+  // On a terminal, say which experiment is running (the table needs them all first).
+  const bool tty = isatty(STDERR_FILENO);
+  if (tty)
+    ro.onRun = [](const RunKey& k, std::size_t i, std::size_t n) {
+      std::fprintf(stderr, "\r  running %s (%zu/%zu) ...\033[K", k.name.c_str(), i + 1, n);
+      std::fflush(stderr);
+    };
   const auto runs = runAll(lab, keys, solution, ro);
+  if (tty) std::fprintf(stderr, "\r\033[K");
 
   std::map<std::string, RunRecord> refs;
   if (solution.reference) {

@@ -305,10 +305,15 @@ RunRecord runExperiment(const Lab& lab, const RunKey& key, const Solution& solut
 std::map<std::string, RunRecord> runAll(const Lab& lab, const std::vector<RunKey>& keys,
                                         const Solution& solution, const RunOptions& options) {
   std::map<std::string, RunRecord> out;
+  std::vector<const RunKey*> distinct;
   for (const RunKey& k : keys) {
-    const std::string id = k.key();
-    if (out.count(id)) continue;
-    out[id] = runExperiment(lab, k, solution, options);
+    bool seen = false;
+    for (const RunKey* d : distinct) seen = seen || d->key() == k.key();
+    if (!seen) distinct.push_back(&k);
+  }
+  for (std::size_t i = 0; i < distinct.size(); ++i) {
+    if (options.onRun) options.onRun(*distinct[i], i, distinct.size());
+    out[distinct[i]->key()] = runExperiment(lab, *distinct[i], solution, options);
   }
   return out;
 }

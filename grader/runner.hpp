@@ -3,6 +3,7 @@
 // The same code serves the practice run (`osclab LAB.lua`) and grading (`osclab grade`).
 #pragma once
 
+#include <functional>
 #include <iosfwd>
 #include <map>
 #include <string>
@@ -25,6 +26,8 @@ struct RunOptions {
   bool allowWrites = false;      // the worker may write files and start gnuplot (practice runs)
   bool quiet = true;             // the worker's stdout/stderr go to /dev/null
   std::string outputDirectory;   // where relative output paths of the lab land
+  /// Called before each run of runAll (index from 0, number of distinct runs): progress display.
+  std::function<void(const RunKey&, std::size_t, std::size_t)> onRun;
 };
 
 /// One experiment run as the main process sees it.
