@@ -108,7 +108,16 @@ struct Box {
   }
   bool empty() const { return !(xmin <= xmax); }
   /// gnuplot ranges with a margin, at least `minSpan` wide so a still arm does not fill the plot.
-  std::string ranges(double minSpan) const {
+  struct Ranges {
+    double x0, x1, y0, y1;
+    double aspect() const { return (y1 - y0) / (x1 - x0); }  // height / width
+    std::string script() const {
+      return cat("set xrange [", number(x0), ":", number(x1), "]\nset yrange [", number(y0), ":",
+                 number(y1), "]\n");
+    }
+  };
+  /// Ranges with a margin, at least `minSpan` wide so a still arm does not fill the plot.
+  Ranges ranges(double minSpan) const {
     double cx = empty() ? 0 : (xmin + xmax) / 2, cy = empty() ? 0 : (ymin + ymax) / 2;
     double hx = empty() ? 1 : std::max((xmax - xmin) / 2, minSpan / 2);
     double hy = empty() ? 1 : std::max((ymax - ymin) / 2, minSpan / 2);
@@ -116,10 +125,17 @@ struct Box {
     hx = std::max(hx, 0.6 * hy);
     hy = std::max(hy, 0.6 * hx);
     double m = 0.08 * std::max(hx, hy);
-    return cat("set xrange [", number(cx - hx - m), ":", number(cx + hx + m), "]\nset yrange [",
-               number(cy - hy - m), ":", number(cy + hy + m), "]\n");
+    return {cx - hx - m, cx + hx + m, cy - hy - m, cy + hy + m};
   }
 };
+
+/// Canvas height for equal axes at a given width: the plot area's aspect, plus room for the
+/// title, the axis labels and `legendRows` of legend below.
+int heightForAspect(int width, double aspect, int legendRows) {
+  const double plotWidth = width - 110;  // left and right margins
+  double h = plotWidth * aspect + 90 + 20 * legendRows;
+  return static_cast<int>(std::lround(std::clamp(h, 300.0, 1.3 * width)));  // tall pictures letterbox
+}
 
 double timeAt(const Run& run, int row) {
   for (const Channel& c : run.recording->channels())
@@ -426,11 +442,14 @@ PlotResult plotXY(const XYSpec& spec, const Output& output, const GnuplotSetting
     curves.push_back(cat(dataRef(d), " using 1:2 with points pt 2 ps 2.5 lw 3 lc rgb '#C00000' title ",
                          gnuplotQuote(targets.size() == 1 ? "target" : "targets")));
   }
-  body << box.ranges(0.2);
+  const Box::Ranges range = box.ranges(0.2);
+  body << range.script();
+  const int legendRows = static_cast<int>(curves.size());  // at most; the base has no entry
+  job.defaultHeight = heightForAspect(job.defaultWidth, range.aspect(), std::min(legendRows, 12));
   if (!spec.title.empty()) body << "set title " << gnuplotQuote(spec.title) << "\n";
   body << "set xlabel " << gnuplotQuote(axisLabel("x", xUnit)) << "\n";
   body << "set ylabel " << gnuplotQuote(axisLabel("y", yUnit)) << "\n";
-  body << "set key below left Left reverse samplen 3 spacing 1.1 maxrows 6\n";
+  body << "set key below left Left reverse vertical samplen 3 spacing 1.1 maxrows 12\n";
   body << "plot " << join(curves, ", \\\n     ") << "\n";
   job.body = body.str();
   return detail::render(job, output, settings);
@@ -483,7 +502,9 @@ PlotResult animateArm(const AnimationSpec& spec, const Output& output, const Gnu
 
   std::ostringstream body;
   body << "set grid lc rgb '#d0d0d0'\nset border lc rgb '#404040'\nset size ratio -1\n";
-  body << box.ranges(0.2);
+  const Box::Ranges range = box.ranges(0.2);
+  body << range.script();
+  job.defaultHeight = heightForAspect(job.defaultWidth, range.aspect(), 3);
   body << "set xlabel " << gnuplotQuote(axisLabel("x", path.unit)) << "\n";
   body << "set ylabel " << gnuplotQuote(axisLabel("y", path.unit)) << "\n";
   body << "set key below left Left reverse vertical samplen 3 maxrows 3\n";

@@ -297,7 +297,9 @@ TEST_CASE("the XY stroboscope picture and an overlay of runs", "[plot][gnuplot]"
   PngInfo info = readPng(slurp(png.path));
   CHECK(info.valid);
   CHECK(info.width == 800);
-  CHECK(info.height == 800);
+  // The default canvas follows the picture: this motion is taller (y from 0 to 1.9 m) than wide.
+  CHECK(info.height > 1000);
+  CHECK(info.height <= 1040);
 
   spec.runs.push_back({{"underdamped", &slow}, snapshotsOf(slow, 6)});
   PlotResult overlayPng = plotXY(spec, Output::toFile((dir / "xy_overlay.png").string(), 700, 800));
