@@ -1,0 +1,22 @@
+-- expect-score: 0
+-- expect-failed: exact model: the error follows e'' + kv e' + kp e = 0
+-- expect-failed: exact model: closed form for another step and other gains
+-- expect-failed: exact model: tracks the quintic move
+-- expect-failed: wrong spring: steady-state error m_hat kp e = (q - q_hat) x^3
+-- expect-failed: wrong mass: no steady-state error
+-- expect-failed: wrong spring and damper: steady-state error elsewhere
+-- expect-failed: big enough gains: the error falls like 1/kp
+-- Mistake: beta is left out: the damper and the cubic spring are not cancelled.
+-- Why these checks: nothing cancels the spring or the damper: every experiment departs from
+--  theory.
+local M = {}
+
+function M.alpha_beta(ctx)
+  local g = ctx.gains
+  local x, xd = ctx.q[1], ctx.qd[1]
+  local e, ed = ctx.q_d[1] - x, ctx.qd_d[1] - xd
+  local f_servo = ctx.qdd_d[1] + g.kv * ed + g.kp * e
+  return vec{ g.m * f_servo }
+end
+
+return M

@@ -1,0 +1,24 @@
+-- expect-score: 3
+-- expect-failed: regulation with the plain inverse
+-- expect-failed: regulation elsewhere
+-- expect-failed: plain inverse: tracks, then blows up at the edge
+-- expect-failed: damped least squares: calm, stops stretched towards the target
+-- expect-failed: damped least squares on another line
+-- Mistake: the gravity torque g(q) is left out of the controller.
+-- Why these checks: every run in gravity sags: only damped_inverse's direct checks pass.
+local M = {}
+
+function M.damped_inverse(J, lambda)
+  local rows = J:size()
+  local Jt = J:transpose()
+  return Jt * (J * Jt + mat.identity(rows) * lambda ^ 2):inverse()
+end
+
+function M.inverse_jacobian(ctx)
+  local gains = ctx.gains
+  local Jinv = M.damped_inverse(ctx.J, gains.lambda)
+  return gains.kp:cmul(Jinv * (ctx.x_d - ctx.x)) + gains.kv:cmul(Jinv * (ctx.xd_d - ctx.xdot))
+       - gains.joint_damping:cmul(ctx.qd)
+end
+
+return M
