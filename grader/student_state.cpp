@@ -87,7 +87,8 @@ struct Sandbox {
   int slowIntervals = 0;     // consecutive hook intervals slower than kSlowInterval
   double seconds = 0;        // the wall-clock limit of the current run, for messages
   Abort abort = Abort::None;
-  std::string abortText;
+  std::string abortText;     // capacity reserved up front: the allocator may set it
+  std::string memoryText;    // the memory-limit message, built once
 
   std::string output;        // captured print
   bool outputTruncated = false;
@@ -132,9 +133,7 @@ void* sandboxAlloc(void* ud, void* ptr, std::size_t osize, std::size_t nsize) {
   }
   if (nsize > old && !I->unlimited && I->used - old + nsize > I->limits.memoryBytes) {
     I->memoryHit = true;
-    if (I->running)
-      I->stop(Abort::Memory, "memory limit: the solution needs more than " +
-                                 std::to_string(I->limits.memoryBytes >> 20) + " MiB");
+    if (I->running) I->stop(Abort::Memory, I->memoryText);  // within capacity: no allocation here
     return nullptr;  // Lua runs an emergency collection, then raises "not enough memory"
   }
   void* p = std::realloc(ptr, nsize);
@@ -978,6 +977,9 @@ std::string popMessage(lua_State* L) {
 
 StudentState::StudentState(const SandboxLimits& limits) : impl_(std::make_unique<Impl>()) {
   impl_->limits = limits;
+  impl_->memoryText = "memory limit: the solution needs more than " +
+                      std::to_string(limits.memoryBytes >> 20) + " MiB";
+  impl_->abortText.reserve(1024);
   impl_->L = lua_newstate(sandboxAlloc, static_cast<Sandbox*>(impl_.get()));
   if (!impl_->L) throw std::runtime_error("cannot create the student's Lua state");
   HostSection host(impl_.get());
