@@ -1,0 +1,45 @@
+-- expect-score: 7
+-- expect-failed: predicted steady-state error: joint_pd
+-- expect-failed: predicted steady-state error: joint_computed_torque
+-- expect-failed: predicted steady-state error: joint_space_ik
+-- expect-failed: predicted steady-state error: inverse_jacobian
+-- expect-failed: predicted steady-state error: jacobian_transpose
+-- expect-failed: predicted steady-state error: cartesian_computed_torque
+-- expect-failed: predicted steady-state errors elsewhere (hidden)
+-- Mistake: the gravity error taken the wrong way round (ghat - g): every prediction has the
+-- wrong sign.
+-- Why these checks: all six predictions and the hidden set fail; the controller is right.
+local M = {}
+
+--- Section 5 in Khatib's form: Lambda = (J M^-1 J^T)^-1, Jbar = M^-1 J^T Lambda,
+--- mu = Jbar^T C qd - Lambda Jdot qd, p = Jbar^T g, F = Lambda F' + mu + p, tau = J^T F,
+--- F' = xdd_d + Kv (xd_d - xdot) + Kp (x_d - x).
+function M.cartesian_computed_torque(ctx)
+  local J, Lambda = ctx.J, ctx.Lambda
+  local JbarT = Lambda * J * ctx.M:inverse()           -- Jbar^T = Lambda J M^-1 (M symmetric)
+  local mu = JbarT * ctx.Cqd - Lambda * ctx.Jdqd
+  local p = JbarT * ctx.g
+  local Fp = ctx.xdd_d + ctx.gains.kv:cmul(ctx.xd_d - ctx.xdot) + ctx.gains.kp:cmul(ctx.x_d - ctx.x)
+  return J:transpose() * (Lambda * Fp + mu + p)
+end
+
+--- Steady-state error of a set-point run whose model has the wrong gravity (dg = g - ghat):
+--- the static balance of each law at rest, solved for the error.
+function M.predicted_steady_state_error(controller, data)
+  local J, Mhat, dg = data.J, data.Mhat, -data.dg
+  local kpinv = vec{ 1 / data.kp[1], 1 / data.kp[2] }
+  if controller == "joint_pd" then                      -- Kp e = dg
+    return kpinv:cmul(dg)
+  elseif controller == "joint_computed_torque" or controller == "joint_space_ik" then
+    return kpinv:cmul(Mhat:solve(dg))                   -- Mhat Kp e = dg
+  elseif controller == "inverse_jacobian" then
+    return J * kpinv:cmul(dg)                           -- Kp J^-1 ex = dg
+  elseif controller == "jacobian_transpose" then
+    return kpinv:cmul(J:transpose():solve(dg))          -- J^T K ex = dg
+  elseif controller == "cartesian_computed_torque" then
+    return kpinv:cmul(J * Mhat:solve(dg))               -- J^T Lambdahat Kp ex = dg
+  end
+  error("unknown controller '" .. tostring(controller) .. "'")
+end
+
+return M
