@@ -231,7 +231,7 @@ int guardedMessageHandler(lua_State* L) {
 }
 
 int sandboxXpcall(lua_State* L) {
-  luaL_checkany(L, 2);
+  luaL_checktype(L, 2, LUA_TFUNCTION);  // as Lua's own xpcall
   lua_pushvalue(L, 2);
   lua_pushcclosure(L, guardedMessageHandler, 1);
   lua_replace(L, 2);
