@@ -305,7 +305,8 @@ return osclab.lab{
       check = function(out, ref, c)
         local ok1, d1 = round_trip_check(out, ref, c)
         local ok2, d2 = branch_check(out)
-        return osclab.expect.all(ok1, d1, ok2, d2)
+        if ok1 and ok2 then return true, d1 .. "; " .. d2 end
+        return false, (ok1 and "" or d1 .. "; ") .. (ok2 and "" or d2)
       end },
     { name = "joint_velocity solves J qd_d = xd_d", experiment = "rates", points = 1,
       tolerance = 1e-9,  -- relative; a 2 x 2 solve is exact to round-off

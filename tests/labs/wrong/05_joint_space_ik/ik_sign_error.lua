@@ -3,6 +3,8 @@
 -- expect-failed: IK in all four quadrants (hidden)
 -- expect-failed: the circle is tracked with the analytic qdd_d
 -- expect-failed: elbow-down circle elsewhere (hidden)
+-- expect-failed: theory: one difference lags by T/2
+-- expect-failed: theory: two differences of q_d lag by T
 -- Mistake: a sign error in the shoulder angle: q1 = atan2(y, x) + atan2(l2 s2, l1 + l2 c2).
 -- Why these checks: q2 (and so the branch) is right, but the tip lands elsewhere.
 local M = {}

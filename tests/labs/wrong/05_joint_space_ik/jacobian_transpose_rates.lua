@@ -3,6 +3,7 @@
 -- expect-failed: rates at other states (hidden)
 -- expect-failed: the circle is tracked with the analytic qdd_d
 -- expect-failed: elbow-down circle elsewhere (hidden)
+-- expect-failed: theory: one difference lags by T/2
 -- Mistake: J^T where J^-1 belongs: qd_d = J^T xd_d.
 -- Why these checks: the velocity identity fails; the circle is commanded the wrong joint rates.
 local M = {}

@@ -3,6 +3,8 @@
 -- expect-failed: IK in all four quadrants (hidden)
 -- expect-failed: the circle is tracked with the analytic qdd_d
 -- expect-failed: elbow-down circle elsewhere (hidden)
+-- expect-failed: theory: one difference lags by T/2
+-- expect-failed: theory: two differences of q_d lag by T
 -- Mistake: the elbow flag is read backwards (elbow_up gives q2 > 0).
 -- Why these checks: the round trip still passes (both branches reach the target), the branch
 -- checks fail, and the circle starts on the other branch than the arm, so it cannot track.
