@@ -29,15 +29,6 @@ local function model_at(system, q, qd, tau)
   return snap
 end
 
---- The student's control law as a controller with the given gains. The context is handed over
---- as a plain table of its values (the fields the handout lists), computed at every sample.
-local function as_controller(law, gains)
-  return function(ctx)
-    return law{ t = ctx.t, q = ctx.q, qd = ctx.qd, x = ctx.x, xdot = ctx.xdot, x_d = ctx.x_d, xd_d = ctx.xd_d,
-                xdd_d = ctx.xdd_d, M = ctx.M, Cqd = ctx.Cqd, g = ctx.g, J = ctx.J, Jdqd = ctx.Jdqd,
-                Lambda = ctx.Lambda, dof = ctx.dof, gains = gains }
-  end
-end
 
 local function copy(t, extra)
   local r = {}
@@ -49,6 +40,14 @@ end
 local function gains_of(p)
   return { kp = vec{ p.kp, p.kp }, kv = vec{ p.kv, p.kv }, posture = vec(p.posture),
            posture_kp = p.posture_kp, posture_kv = p.posture_kv }
+end
+
+--- Draws a run's plots (practice runs only). A plot that cannot be drawn does not fail the
+--- experiment: the reason comes back in the outcome and the summary prints it.
+local function draw(run, plots)
+  if not run.plots then return nil end
+  local ok, err = pcall(plots)
+  return not ok and tostring(err) or nil
 end
 
 -- ---- Experiments -----------------------------------------------------------------------------
@@ -89,10 +88,11 @@ end
 
 --- Experiment 2: hold the tip while the posture controller reconfigures the arm.
 local function posture_hold(student, p, run)
+  local skipped = {}                   -- why plots could not be drawn, if they could not
   local q0 = vec(p.q0)
   local hold = model_at(arm, q0).x
   local res = osclab.simulate{
-    plant = arm, model = arm, controller = as_controller(student.redundant_controller, gains_of(p)),
+    plant = arm, model = arm, controller = student.redundant_controller, gains = gains_of(p),
     trajectory = osclab.set_point{ x = hold }, q0 = q0, duration = p.duration, label = "dynamically consistent N^T",
   }
   -- The same with the projector built from the pseudo-inverse (the lab's own law, for contrast).
@@ -113,7 +113,7 @@ local function posture_hold(student, p, run)
   local qs = res:channel("q")
   local moved = 0
   for i = 1, 3 do moved = math.max(moved, math.abs(qs[#qs][i] - qs[1][i])) end
-  if run.plots and osclab.plot then
+  skipped[#skipped + 1] = draw(run, function()
     res:plot_xy{ title = "Posture control with the tip held: the links move, the tip stays", target = hold,
                  file = run.name .. "_xy.png" }
     pinv:plot_xy{ title = "The same with the pseudo-inverse projector: the tip is pushed off", target = hold,
@@ -123,16 +123,17 @@ local function posture_hold(student, p, run)
     osclab.plot{ results = { res, pinv }, channel = "q", title = "Joint angles [rad]", file = run.name .. "_q.png" }
     res:csv(run.name .. ".csv")
     pinv:csv(run.name .. "_pinv.csv")
-  end
-  return { result = res, tip_motion = res.max_error, joint_motion = moved,
+  end)
+  return { plots_skipped = skipped[1], result = res, tip_motion = res.max_error, joint_motion = moved,
            residual = posture_residual(p, res), pinv_tip_motion = pinv.max_error }
 end
 
 --- Experiment 4: from rest to a new tip target while the posture settles; the tip error against
 --- e(0) (1 + wn t) exp(-wn t) on each axis.
 local function set_point(student, p, run)
+  local skipped = {}                   -- why plots could not be drawn, if they could not
   local res = osclab.simulate{
-    plant = arm, model = arm, controller = as_controller(student.redundant_controller, gains_of(p)),
+    plant = arm, model = arm, controller = student.redundant_controller, gains = gains_of(p),
     trajectory = osclab.set_point{ x = vec(p.target) }, q0 = vec(p.q0), duration = p.duration,
     label = "task set point + posture",
   }
@@ -147,18 +148,19 @@ local function set_point(student, p, run)
       if d > worst then worst, at = d, t[k] end
     end
   end
-  if run.plots and osclab.plot then
+  skipped[#skipped + 1] = draw(run, function()
     res:plot_xy{ title = "Tip to a set point, posture in the null space", target = vec(p.target),
                  file = run.name .. "_xy.png" }
     res:plot{ "e", title = "Tip error x_d - x (closed form: e0 (1 + wn t) exp(-wn t))", file = run.name .. "_error.png" }
     res:plot{ "q", title = "Joint angles", file = run.name .. "_q.png" }
     res:csv(run.name .. ".csv")
-  end
-  return { result = res, closed_form = worst, closed_form_t = at, residual = posture_residual(p, res) }
+  end)
+  return { plots_skipped = skipped[1], result = res, closed_form = worst, closed_form_t = at, residual = posture_residual(p, res) }
 end
 
 --- Experiment 5: the tip on a circle, with posture control and without (posture gains zero).
 local function circle(student, p, run)
+  local skipped = {}                   -- why plots could not be drawn, if they could not
   -- The posture to keep is the one the arm starts in (p.posture == "start") or a given one.
   local traj = osclab.circle{ centre = vec(p.centre), radius = p.radius, period = p.period }
   local x0, xd0 = traj:at(0)
@@ -174,9 +176,10 @@ local function circle(student, p, run)
   local start = model_at(arm, q0)
   local qd0 = start.J:pinv() * xd0
   if p.posture == "start" then p.posture = { q0[1], q0[2], q0[3] } end
-  local with = osclab.simulate{ plant = arm, model = arm, controller = as_controller(student.redundant_controller, gains_of(p)),
+  local with = osclab.simulate{ plant = arm, model = arm, controller = student.redundant_controller, gains = gains_of(p),
     trajectory = traj, q0 = q0, qd0 = qd0, duration = p.duration, label = "with posture control" }
-  local free = osclab.simulate{ plant = arm, model = arm, controller = as_controller(student.redundant_controller, copy(gains_of(p), { posture_kp = 0, posture_kv = 0 })),
+  local free = osclab.simulate{ plant = arm, model = arm, controller = student.redundant_controller,
+    gains = copy(gains_of(p), { posture_kp = 0, posture_kv = 0 }),
     trajectory = traj, q0 = q0, qd0 = qd0,
     duration = p.duration, label = "without posture control" }
   local function after(res, t0)
@@ -193,13 +196,13 @@ local function circle(student, p, run)
     for k = 1, #q do lo, hi = math.min(lo, q[k][3]), math.max(hi, q[k][3]) end
     return hi - lo
   end
-  if run.plots and osclab.plot then
+  skipped[#skipped + 1] = draw(run, function()
     osclab.plot{ results = { with, free }, channel = "q", title = "Joint angles on the circle: with and without posture control",
                  file = run.name .. "_q.png" }
     osclab.plot_xy{ results = { with, free }, title = "The tip on the circle", file = run.name .. "_xy.png" }
     with:csv(run.name .. ".csv")
-  end
-  return { result = with, tracking = after(with, p.settle), free_tracking = after(free, p.settle),
+  end)
+  return { plots_skipped = skipped[1], result = with, tracking = after(with, p.settle), free_tracking = after(free, p.settle),
            q3_range = drift(with), free_q3_range = drift(free), start_gap = (x0 - start.x):norm() }
 end
 
@@ -321,6 +324,12 @@ return osclab.lab{
   },
 
   summary = function(o)
+    local notes = {}
+    for name, out in pairs(o) do
+      if type(out) == "table" and out.plots_skipped then
+        notes[#notes + 1] = "plots of " .. name .. " skipped: " .. out.plots_skipped
+      end
+    end
     local lines = {}
     local h = o.posture_hold
     if h and h.tip_motion then
@@ -333,6 +342,8 @@ return osclab.lab{
       lines[#lines + 1] = string.format("Circle: tip error after 0.5 s %.2e m with posture control, %.2e m without; "
         .. "q3 ranges over %.3f rad with, %.3f rad without", c.tracking, c.free_tracking, c.q3_range, c.free_q3_range)
     end
+    table.sort(notes)
+    for _, n in ipairs(notes) do lines[#lines + 1] = n end
     return lines
   end,
 }
