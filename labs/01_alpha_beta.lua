@@ -120,7 +120,7 @@ local function wrong_models(student, p, run)
   local mass = run_alpha_beta(student, p, mass_model, step, "wrong mass")
   local exact = run_alpha_beta(student, p, exact_model(), step, "exact model")
   if run.plots then
-    osclab.plot{ results = { exact, spring, mass }, channel = "q",
+    osclab.plot{ results = { exact, spring, mass }, channels = { "q", "q_d" },
                  title = "Step with wrong models: x", file = run.name .. ".png" }
     spring:csv(run.name .. "_spring.csv")
     mass:csv(run.name .. "_mass.csv")
@@ -149,7 +149,7 @@ local function gain_sweep(student, p, run)
   end
   out.result = results[#results]
   if run.plots then
-    osclab.plot{ results = results, channel = "q", title = "Wrong spring, rising gains: x",
+    osclab.plot{ results = results, channels = { "q", "q_d" }, title = "Wrong spring, rising gains: x",
                  file = run.name .. ".png" }
   end
   return out

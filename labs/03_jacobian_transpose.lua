@@ -235,13 +235,28 @@ local function singular_y_check(out, _, c)
   return ok, detail
 end
 
+--- Largest distance between two tip paths sampled alike (rows x 2 matrices), and the row.
+--- A run that ended early (diverged) has fewer rows: the missing part counts as infinitely far.
+local function path_distance(a, b)
+  local na, nb = a:size(), b:size()
+  if na ~= nb then return math.huge, math.min(na, nb) end
+  local worst, at = 0, 1
+  for k = 1, na do
+    local d = math.sqrt((a[k][1] - b[k][1]) ^ 2 + (a[k][2] - b[k][2]) ^ 2)
+    if not (d <= worst) then worst, at = d, k end
+  end
+  return worst, at
+end
+
 local function regulation_check(out, ref, c)
+  -- Same law, same plant: two correct solutions differ by rounding only (the run is stable, so
+  -- 1e-16 differences stay far below 1e-6 m).
+  local distance, at = path_distance(out.path, ref.path)
   return all_of(
     { osclab.expect.completed(out.result) },
     { osclab.expect.at_most(out.result.final_error, c.tolerance, "final ||x_d - x|| [m]") },
-    { -- Same law }, { same plant: two correct solutions differ by rounding only (the run is stable,
-    -- so 1e-16 differences stay far below 1e-6 m).
-    osclab.expect.near(out.path, ref.path, 1e-6, "tip path against the reference solution's [m]") })
+    { osclab.expect.at_most(distance, 1e-6, string.format(
+        "largest distance from the reference solution's tip path (at t = %.2f s) [m]", (at - 1) * 0.01)) })
 end
 
 return osclab.lab{
