@@ -136,7 +136,7 @@ end
 
 local function gain_sweep(student, p, run)
   local model = { m = PLANT.mass, b = PLANT.damping, q = PLANT.stiffness * p.stiffness_scale_s }
-  local out = { errors = {}, predicted = {}, kps = p.kps, runs = {} }
+  local out = { errors = {}, predicted = {}, kps = p.kps, runs = {}, target = p.target, m_hat = model.m }
   local results = {}
   for i, kp in ipairs(p.kps) do
     local pk = { kp = kp, kv = 2 * math.sqrt(kp), x0 = p.x0, duration = p.duration }
@@ -265,8 +265,10 @@ return osclab.lab{
     if sweep and sweep.errors then
       lines[#lines + 1] = "Wrong spring (q_hat = q/2): steady-state error against kp"
       for i, kp in ipairs(sweep.kps) do
-        lines[#lines + 1] = string.format("  kp = %5g   e = %.5f m   predicted %.5f m   kp * e = %.3f",
-          kp, sweep.errors[i], sweep.predicted[i], kp * sweep.errors[i])
+        -- m_hat kp e / x^3 recovers q - q_hat = 25 N/m^3 whatever the gain: e falls like 1/kp.
+        local x = sweep.target - sweep.errors[i]
+        lines[#lines + 1] = string.format("  kp = %5g   e = %.5f m   predicted %.5f m   m_hat kp e / x^3 = %.3f N/m^3",
+          kp, sweep.errors[i], sweep.predicted[i], sweep.m_hat * kp * sweep.errors[i] / x ^ 3)
       end
     end
     return lines
