@@ -1,0 +1,329 @@
+#include "lua_bindings/runtime.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <cstdio>
+
+#include "lua_bindings/matrix.hpp"
+
+namespace osclab::lua {
+
+std::string typeName(lua_State* L, int idx) {
+  // As luaL_typeerror does, but without calling metamethods other than reading __name raw.
+  if (lua_getmetatable(L, idx)) {
+    lua_pushliteral(L, "__name");
+    lua_rawget(L, -2);
+    if (lua_type(L, -1) == LUA_TSTRING) {
+      std::string name = lua_tostring(L, -1);
+      lua_pop(L, 2);
+      return name;
+    }
+    lua_pop(L, 2);
+  }
+  if (lua_type(L, idx) == LUA_TLIGHTUSERDATA) return "light userdata";
+  if (lua_type(L, idx) == LUA_TNONE) return "no value";
+  return luaL_typename(L, idx);
+}
+
+void typeError(lua_State* L, int idx, const std::string& expected) {
+  throw ArgError(idx, expected + " expected, got " + typeName(L, idx));
+}
+
+double checkNumber(lua_State* L, int idx) {
+  int isnum = 0;
+  double x = lua_tonumberx(L, idx, &isnum);
+  if (!isnum || lua_type(L, idx) != LUA_TNUMBER) typeError(L, idx, "number");
+  return x;
+}
+
+double checkFinite(lua_State* L, int idx, const char* what) {
+  double x = checkNumber(L, idx);
+  if (!std::isfinite(x)) throw ArgError(idx, cat(what, " must be finite, got ", formatNumber(x)));
+  return x;
+}
+
+lua_Integer checkInteger(lua_State* L, int idx) {
+  int isnum = 0;
+  lua_Integer i = lua_tointegerx(L, idx, &isnum);
+  if (!isnum || lua_type(L, idx) != LUA_TNUMBER) {
+    if (lua_type(L, idx) == LUA_TNUMBER)
+      throw ArgError(idx, cat("number has no integer representation (got ",
+                              formatNumber(lua_tonumber(L, idx)), ")"));
+    typeError(L, idx, "integer");
+  }
+  return i;
+}
+
+std::string checkString(lua_State* L, int idx) {
+  if (lua_type(L, idx) != LUA_TSTRING) typeError(L, idx, "string");
+  size_t len = 0;
+  const char* s = lua_tolstring(L, idx, &len);
+  return std::string(s, len);
+}
+
+bool checkBoolean(lua_State* L, int idx) {
+  if (lua_type(L, idx) != LUA_TBOOLEAN) typeError(L, idx, "boolean");
+  return lua_toboolean(L, idx);
+}
+
+void checkTable(lua_State* L, int idx) {
+  if (lua_type(L, idx) != LUA_TTABLE) typeError(L, idx, "table");
+}
+
+// ---- Userdata types ---------------------------------------------------------------------------
+
+void newMetatable(lua_State* L, const TypeInfo& type) {
+  luaL_newmetatable(L, type.key);  // sets __name = key; we want the short name in messages
+  lua_pushstring(L, type.name);
+  lua_setfield(L, -2, "__name");
+}
+
+void pushMetatable(lua_State* L, const TypeInfo& type) {
+  lua_pushstring(L, type.key);
+  lua_rawget(L, LUA_REGISTRYINDEX);
+}
+
+void* testUserdata(lua_State* L, int idx, const TypeInfo& type) {
+  void* p = lua_touserdata(L, idx);
+  if (!p || lua_type(L, idx) != LUA_TUSERDATA || !lua_getmetatable(L, idx)) return nullptr;
+  pushMetatable(L, type);
+  bool same = lua_rawequal(L, -1, -2);
+  lua_pop(L, 2);
+  return same ? p : nullptr;
+}
+
+void* checkUserdata(lua_State* L, int idx, const TypeInfo& type) {
+  void* p = testUserdata(L, idx, type);
+  if (!p) typeError(L, idx, type.name);
+  return p;
+}
+
+void setFunctions(lua_State* L, const luaL_Reg* fns) {
+  for (; fns->name; ++fns) {
+    lua_pushcfunction(L, fns->func);
+    lua_setfield(L, -2, fns->name);
+  }
+}
+
+// ---- Option tables ---------------------------------------------------------------------------
+
+std::string joinNames(const std::vector<std::string>& names) {
+  std::string s;
+  for (size_t i = 0; i < names.size(); ++i) s += (i ? ", " : "") + names[i];
+  return s;
+}
+
+static size_t editDistance(const std::string& a, const std::string& b) {
+  std::vector<size_t> row(b.size() + 1);
+  for (size_t j = 0; j <= b.size(); ++j) row[j] = j;
+  for (size_t i = 1; i <= a.size(); ++i) {
+    size_t diag = row[0];
+    row[0] = i;
+    for (size_t j = 1; j <= b.size(); ++j) {
+      size_t up = row[j];
+      row[j] = std::min({row[j] + 1, row[j - 1] + 1, diag + (a[i - 1] == b[j - 1] ? 0 : 1)});
+      diag = up;
+    }
+  }
+  return row[b.size()];
+}
+
+std::string closestMatch(const std::string& word, const std::vector<std::string>& candidates) {
+  // All candidates at the smallest distance (<= 2): "kd" suggests both "kp" and "kv".
+  std::vector<std::string> best;
+  size_t bestDistance = 3;
+  for (const auto& c : candidates) {
+    size_t d = editDistance(word, c);
+    if (d < bestDistance) bestDistance = d, best.clear();
+    if (d == bestDistance && std::find(best.begin(), best.end(), c) == best.end()) best.push_back(c);
+  }
+  std::string s;
+  for (size_t i = 0; i < best.size(); ++i) s += (i ? "' or '" : "") + best[i];
+  return s;
+}
+
+Options::Options(lua_State* L, int idx, int arg, std::vector<const char*> valid, std::string where)
+    : L_(L), idx_(lua_absindex(L, idx)), arg_(arg), where_(std::move(where)) {
+  if (lua_type(L, idx_) != LUA_TTABLE) {
+    if (where_.empty()) typeError(L, arg_, "table of options");
+    throw ArgError(arg_, where_ + ": table expected, got " + typeName(L, idx_));
+  }
+  std::vector<std::string> names(valid.begin(), valid.end());
+  lua_pushnil(L);
+  while (lua_next(L, idx_)) {
+    lua_pop(L, 1);  // the value
+    std::string key;
+    if (lua_type(L, -1) == LUA_TSTRING) {
+      key = lua_tostring(L, -1);
+      if (std::find(names.begin(), names.end(), key) != names.end()) continue;
+    }
+    std::string shown = lua_type(L, -1) == LUA_TSTRING ? "'" + key + "'"
+                                                        : cat(typeName(L, -1), " key");
+    if (lua_type(L, -1) == LUA_TNUMBER) shown = cat("positional value #", formatNumber(lua_tonumber(L, -1)));
+    lua_pop(L, 1);
+    std::string hint = key.empty() ? "" : closestMatch(key, names);
+    std::string noun = where_.empty() ? "option" : "field";
+    throw ArgError(arg_, cat(where_.empty() ? "" : where_ + ": ", "unknown ", noun, " ", shown,
+                             hint.empty() ? "" : "; did you mean '" + hint + "'?",
+                             "; valid ", noun, "s: ", joinNames(names)));
+  }
+}
+
+std::string Options::describe(const char* key) const {
+  return where_.empty() ? cat("option '", key, "'") : cat(where_, ": field '", key, "'");
+}
+
+void Options::fail(const char* key, const std::string& message) const {
+  throw ArgError(arg_, describe(key) + ": " + message);
+}
+
+void Options::missing(const char* key, const std::string& expected) const {
+  throw ArgError(arg_, cat(where_.empty() ? "" : where_ + ": ", "missing ",
+                           where_.empty() ? "option" : "field", " '", key, "' (", expected, ")"));
+}
+
+bool Options::has(const char* key) const {
+  lua_pushstring(L_, key);
+  bool present = lua_rawget(L_, idx_) != LUA_TNIL;
+  lua_pop(L_, 1);
+  return present;
+}
+
+int Options::push(const char* key) const {
+  lua_pushstring(L_, key);
+  return lua_rawget(L_, idx_);
+}
+
+double Options::number(const char* key) const {
+  if (push(key) == LUA_TNIL) {
+    lua_pop(L_, 1);
+    missing(key, "a number");
+  }
+  if (lua_type(L_, -1) != LUA_TNUMBER) {
+    std::string got = typeName(L_, -1);
+    lua_pop(L_, 1);
+    fail(key, "number expected, got " + got);
+  }
+  double x = lua_tonumber(L_, -1);
+  lua_pop(L_, 1);
+  return x;
+}
+
+double Options::number(const char* key, double fallback) const {
+  return has(key) ? number(key) : fallback;
+}
+
+double Options::positive(const char* key, double fallback) const {
+  double x = number(key, fallback);
+  if (!(x > 0) || !std::isfinite(x)) fail(key, "must be finite and > 0, got " + formatNumber(x));
+  return x;
+}
+
+double Options::nonNegative(const char* key, double fallback) const {
+  double x = number(key, fallback);
+  if (!(x >= 0) || !std::isfinite(x)) fail(key, "must be finite and >= 0, got " + formatNumber(x));
+  return x;
+}
+
+int Options::integer(const char* key, int fallback) const {
+  if (!has(key)) return fallback;
+  double x = number(key);
+  if (x != std::floor(x) || std::abs(x) > 1e9) fail(key, "integer expected, got " + formatNumber(x));
+  return static_cast<int>(x);
+}
+
+bool Options::boolean(const char* key, bool fallback) const {
+  int t = push(key);
+  if (t == LUA_TNIL) {
+    lua_pop(L_, 1);
+    return fallback;
+  }
+  if (t != LUA_TBOOLEAN) {
+    std::string got = typeName(L_, -1);
+    lua_pop(L_, 1);
+    fail(key, "boolean expected, got " + got);
+  }
+  bool b = lua_toboolean(L_, -1);
+  lua_pop(L_, 1);
+  return b;
+}
+
+std::string Options::string(const char* key, const std::string& fallback) const {
+  int t = push(key);
+  if (t == LUA_TNIL) {
+    lua_pop(L_, 1);
+    return fallback;
+  }
+  if (t != LUA_TSTRING) {
+    std::string got = typeName(L_, -1);
+    lua_pop(L_, 1);
+    fail(key, "string expected, got " + got);
+  }
+  std::string s = lua_tostring(L_, -1);
+  lua_pop(L_, 1);
+  return s;
+}
+
+std::string Options::choice(const char* key, const std::vector<const char*>& choices,
+                            const std::string& fallback) const {
+  std::string s = string(key, fallback);
+  std::vector<std::string> names(choices.begin(), choices.end());
+  if (std::find(names.begin(), names.end(), s) != names.end()) return s;
+  std::string hint = closestMatch(s, names);
+  fail(key, cat("unknown value '", s, "'", hint.empty() ? "" : "; did you mean '" + hint + "'?",
+                "; expected one of: ", joinNames(names)));
+}
+
+Vec Options::vector(const char* key) const {
+  if (push(key) == LUA_TNIL) {
+    lua_pop(L_, 1);
+    missing(key, "a vector or a table of numbers");
+  }
+  std::string error;
+  Vec v;
+  if (!toVector(L_, -1, v, error)) {
+    lua_pop(L_, 1);
+    fail(key, error);
+  }
+  lua_pop(L_, 1);
+  return v;
+}
+
+Vec Options::vector(const char* key, const Vec& fallback) const {
+  return has(key) ? vector(key) : fallback;
+}
+
+Vec Options::gain(const char* key, const Vec& fallback) const {
+  int t = push(key);
+  lua_pop(L_, 1);
+  if (t == LUA_TNIL) return fallback;
+  if (t == LUA_TNUMBER) return Vec::Constant(1, number(key));
+  return vector(key);
+}
+
+Vec3 Options::vec3(const char* key, const Vec3& fallback) const {
+  if (!has(key)) return fallback;
+  Vec v = vector(key);
+  if (v.size() == 2) return Vec3(v(0), v(1), 0);
+  if (v.size() != 3) fail(key, cat("expected 2 or 3 values (x, y[, z]), got ", v.size()));
+  return Vec3(v(0), v(1), v(2));
+}
+
+// ---- Numbers ---------------------------------------------------------------------------------
+
+std::string formatNumber(double x) {
+  if (std::isnan(x)) return "nan";
+  if (std::isinf(x)) return x > 0 ? "inf" : "-inf";
+  if (x == 0) return "0";  // also -0
+  char buf[32];
+  std::snprintf(buf, sizeof buf, "%.6g", x);
+  return buf;
+}
+
+std::string formatVector(const Vec& v) {
+  std::string s = "(";
+  for (Eigen::Index i = 0; i < v.size(); ++i) s += (i ? ", " : "") + formatNumber(v(i));
+  return s + ")";
+}
+
+}  // namespace osclab::lua

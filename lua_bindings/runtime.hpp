@@ -1,0 +1,171 @@
+// The small helper layer under lua_bindings/wrap_*.cpp: argument checks, option tables, userdata
+// types, and the one rule that keeps C++ and Lua's longjmp apart:
+//
+//   Inside a bound function, errors are C++ exceptions (ArgError, LuaError, std::exception).
+//   wrap<F> catches them and raises the Lua error AFTER the catch block, when no C++ object is
+//   alive on the frame (LOVE's luax_catchexcept). Bound functions therefore never call the
+//   raising lauxlib checks (luaL_check*) and read tables with raw access only.
+#pragma once
+
+#include <cstdint>
+#include <initializer_list>
+#include <stdexcept>
+#include <string>
+#include <vector>
+
+#include "engine/types.hpp"
+
+extern "C" {
+#include <lauxlib.h>
+#include <lua.h>
+}
+
+namespace osclab::lua {
+
+/// An error in argument `arg` of the running function: becomes lauxlib's
+/// "bad argument #arg to 'fn' (message)".
+class ArgError : public std::runtime_error {
+ public:
+  ArgError(int arg, const std::string& message) : std::runtime_error(message), arg(arg) {}
+  int arg;
+};
+
+/// A plain Lua error: raised with the position of the Lua code that called the function.
+class LuaError : public std::runtime_error {
+ public:
+  using std::runtime_error::runtime_error;
+};
+
+/// Calls F; a C++ exception it throws becomes a Lua error raised after the catch block.
+template <int (*F)(lua_State*)>
+int wrap(lua_State* L) {
+  int kind = 0, arg = 0;
+  try {
+    return F(L);
+  } catch (const ArgError& e) {
+    kind = 1;
+    arg = e.arg;
+    lua_pushstring(L, e.what());
+  } catch (const std::exception& e) {
+    kind = 2;
+    lua_pushstring(L, e.what());
+  } catch (...) {
+    kind = 2;
+    lua_pushliteral(L, "unknown C++ exception");
+  }
+  // Here the try block's objects are destroyed: longjmp is safe.
+  if (kind == 1) return luaL_argerror(L, arg, lua_tostring(L, -1));
+  return luaL_error(L, "%s", lua_tostring(L, -1));
+}
+
+// ---- Type names and checks (all throw ArgError) ----------------------------------------------
+
+/// The name lauxlib would print for the value: the metatable's __name, else the basic type.
+std::string typeName(lua_State* L, int idx);
+[[noreturn]] void typeError(lua_State* L, int idx, const std::string& expected);
+
+double checkNumber(lua_State* L, int idx);
+double checkFinite(lua_State* L, int idx, const char* what);
+lua_Integer checkInteger(lua_State* L, int idx);
+std::string checkString(lua_State* L, int idx);
+bool checkBoolean(lua_State* L, int idx);
+void checkTable(lua_State* L, int idx);
+
+// ---- Userdata types ---------------------------------------------------------------------------
+
+/// A userdata type: its metatable is stored in the registry under `key` (a string such as
+/// "osclab.Arm", so luaL_testudata works too) and carries __name = `name` ("Arm"), which is
+/// what type errors print.
+struct TypeInfo {
+  const char* key;
+  const char* name;
+};
+
+/// Creates the metatable (once per state), sets __name, and leaves it on the stack.
+void newMetatable(lua_State* L, const TypeInfo& type);
+/// Pushes the type's metatable (nil if not registered).
+void pushMetatable(lua_State* L, const TypeInfo& type);
+/// The userdata at idx if its metatable is the type's, else nullptr. Never raises.
+void* testUserdata(lua_State* L, int idx, const TypeInfo& type);
+/// Like testUserdata, but throws ArgError "Arm expected, got X".
+void* checkUserdata(lua_State* L, int idx, const TypeInfo& type);
+
+/// Constructs a T in a new userdata with the type's metatable, which must have __gc = gcUserdata<T>.
+template <typename T, typename... Args>
+T* newUserdata(lua_State* L, const TypeInfo& type, int userValues, Args&&... args) {
+  void* p = lua_newuserdatauv(L, sizeof(T), userValues);
+  T* obj = new (p) T(std::forward<Args>(args)...);
+  pushMetatable(L, type);
+  lua_setmetatable(L, -2);
+  return obj;
+}
+
+template <typename T>
+int gcUserdata(lua_State* L) {
+  // Finalizers must not throw; destructors of engine types do not.
+  static_cast<T*>(lua_touserdata(L, 1))->~T();
+  return 0;
+}
+
+/// Sets the functions of `fns` (wrapped already) into the table at the top of the stack.
+void setFunctions(lua_State* L, const luaL_Reg* fns);
+
+// ---- Option tables ---------------------------------------------------------------------------
+
+/// A table of named options, e.g. the argument of osclab.simulate{...}. The constructor rejects
+/// unknown keys, listing the valid ones (and the closest match); getters name the option in
+/// their errors. Reads are raw (no metamethods): option tables are plain data.
+class Options {
+ public:
+  /// `where` prefixes nested tables' messages: "" for the argument itself, or "option 'noise'".
+  Options(lua_State* L, int idx, int arg, std::vector<const char*> valid, std::string where = "");
+
+  int arg() const { return arg_; }
+  int index() const { return idx_; }
+  /// True if the key is present and not nil.
+  bool has(const char* key) const;
+  /// Pushes the value (possibly nil) and returns its Lua type.
+  int push(const char* key) const;
+
+  double number(const char* key) const;                 // required
+  double number(const char* key, double fallback) const;
+  double positive(const char* key, double fallback) const;  // > 0 and finite
+  double nonNegative(const char* key, double fallback) const;  // >= 0 and finite
+  int integer(const char* key, int fallback) const;
+  bool boolean(const char* key, bool fallback) const;
+  std::string string(const char* key, const std::string& fallback) const;
+  /// One of `choices`; the message lists them.
+  std::string choice(const char* key, const std::vector<const char*>& choices,
+                     const std::string& fallback) const;
+  Vec vector(const char* key) const;                    // required: vector, n x 1 matrix or table
+  Vec vector(const char* key, const Vec& fallback) const;
+  /// A vector, or a number broadcast to a vector of size 1 (engine gains broadcast size 1).
+  Vec gain(const char* key, const Vec& fallback) const;
+  Vec3 vec3(const char* key, const Vec3& fallback) const;
+
+  /// Throws ArgError("<where>option 'key': message").
+  [[noreturn]] void fail(const char* key, const std::string& message) const;
+  [[noreturn]] void missing(const char* key, const std::string& expected) const;
+
+  /// "option 'key'" or "option 'noise': field 'key'", for nested messages.
+  std::string describe(const char* key) const;
+
+ private:
+  lua_State* L_;
+  int idx_, arg_;
+  std::string where_;
+};
+
+/// The closest of `candidates` to `word` (edit distance <= 2), or "".
+std::string closestMatch(const std::string& word, const std::vector<std::string>& candidates);
+/// "a, b, c".
+std::string joinNames(const std::vector<std::string>& names);
+
+// ---- Numbers as users read them --------------------------------------------------------------
+
+/// %.6g, with "inf", "-inf", "nan".
+std::string formatNumber(double x);
+/// "(1, 2.5, -3)".
+std::string formatVector(const Vec& v);
+
+}  // namespace osclab::lua

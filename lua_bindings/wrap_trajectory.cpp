@@ -1,0 +1,154 @@
+// Desired motions for Lua: set points, quintic point-to-point, straight lines, circles,
+// figure-eights and via points, joint-space or task-space.
+#include <cstring>
+
+#include "lua_bindings/bindings.hpp"
+
+namespace osclab::lua {
+
+const TypeInfo kTrajectoryType{"osclab.Trajectory", "Trajectory"};
+
+TrajectoryPtr argTrajectory(lua_State* L, int idx) {
+  void* p = testUserdata(L, idx, kTrajectoryType);
+  if (!p) typeError(L, idx, "Trajectory");
+  return *static_cast<TrajectoryPtr*>(p);
+}
+
+namespace {
+
+int pushTrajectory(lua_State* L, TrajectoryPtr t) {
+  newUserdata<TrajectoryPtr>(L, kTrajectoryType, 0, std::move(t));
+  return 1;
+}
+
+TrajectorySpace spaceOption(const Options& o, const char* fallback) {
+  return o.choice("space", {"joint", "task"}, fallback) == "joint" ? TrajectorySpace::Joint : TrajectorySpace::Task;
+}
+
+/// set_point{ q = ... } (joint), set_point{ x = ... } (task), or set_point{ target = ..., space = ... }.
+int setPointFn(lua_State* L) {
+  Options o(L, 1, 1, {"q", "x", "target", "space"});
+  int given = o.has("q") + o.has("x") + o.has("target");
+  if (given != 1)
+    throw ArgError(1, cat("give exactly one of 'q' (joint set point), 'x' (task set point) or 'target' (with "
+                          "'space'), got ", given));
+  if (o.has("q")) {
+    if (o.has("space")) o.fail("space", "not used with 'q' (a joint set point)");
+    return pushTrajectory(L, setPoint(TrajectorySpace::Joint, o.vector("q")));
+  }
+  if (o.has("x")) {
+    if (o.has("space")) o.fail("space", "not used with 'x' (a task set point)");
+    return pushTrajectory(L, setPoint(TrajectorySpace::Task, o.vector("x")));
+  }
+  return pushTrajectory(L, setPoint(spaceOption(o, "joint"), o.vector("target")));
+}
+
+/// Minimum-jerk point to point: p = p0 + (p1 - p0) s, s = 10 tau^3 - 15 tau^4 + 6 tau^5.
+int quinticFn(lua_State* L) {
+  Options o(L, 1, 1, {"from", "to", "duration", "start_time", "space"});
+  return pushTrajectory(L, quintic(spaceOption(o, "joint"), o.vector("from"), o.vector("to"), o.number("duration"),
+                                   o.number("start_time", 0.0)));
+}
+
+int straightLineFn(lua_State* L) {
+  Options o(L, 1, 1, {"from", "to", "duration", "start_time"});
+  return pushTrajectory(L, straightLine(o.vector("from"), o.vector("to"), o.number("duration"),
+                                        o.number("start_time", 0.0)));
+}
+
+Vec centreOption(const Options& o) {
+  if (o.has("centre") && o.has("center")) o.fail("center", "give 'centre' or 'center', not both");
+  return o.has("center") ? o.vector("center") : o.vector("centre");
+}
+
+int circleFn(lua_State* L) {
+  Options o(L, 1, 1, {"centre", "center", "radius", "period", "phase"});
+  return pushTrajectory(L, circle(centreOption(o), o.number("radius"), o.number("period"), o.number("phase", 0.0)));
+}
+
+/// x = cx + a sin(w t), y = cy + b sin(2 w t) / 2, w = 2 pi / period.
+int figureEightFn(lua_State* L) {
+  Options o(L, 1, 1, {"centre", "center", "width", "height", "period"});
+  return pushTrajectory(L, figureEight(centreOption(o), o.number("width"), o.number("height"), o.number("period")));
+}
+
+int viaPointsFn(lua_State* L) {
+  Options o(L, 1, 1, {"points", "times", "space"});
+  if (o.push("points") != LUA_TTABLE) {
+    lua_pop(L, 1);
+    o.missing("points", "a list of vectors");
+  }
+  int idx = lua_gettop(L);
+  std::vector<Vec> points;
+  for (lua_Integer i = 1; i <= static_cast<lua_Integer>(lua_rawlen(L, idx)); ++i) {
+    lua_rawgeti(L, idx, i);
+    Vec p;
+    std::string error;
+    if (!toVector(L, -1, p, error)) o.fail("points", cat("point ", i, ": ", error));
+    points.push_back(p);
+    lua_pop(L, 1);
+  }
+  lua_pop(L, 1);
+  Vec times = o.vector("times");
+  return pushTrajectory(L, viaPoints(spaceOption(o, "joint"), points,
+                                     std::vector<double>(times.data(), times.data() + times.size())));
+}
+
+const Trajectory& selfTrajectory(lua_State* L) {
+  void* p = testUserdata(L, 1, kTrajectoryType);
+  if (!p) typeError(L, 1, "Trajectory");
+  return **static_cast<TrajectoryPtr*>(p);
+}
+
+/// traj:at(t) -> position, velocity, acceleration
+int trajectoryAt(lua_State* L) {
+  const Trajectory& t = selfTrajectory(L);
+  TrajectoryPoint p = t.at(checkFinite(L, 2, "t"));
+  pushVector(L, p.position);
+  pushVector(L, p.velocity);
+  pushVector(L, p.acceleration);
+  return 3;
+}
+
+int trajectoryIndex(lua_State* L) {  // upvalue 1: methods
+  const Trajectory& t = selfTrajectory(L);
+  lua_pushvalue(L, 2);
+  if (lua_rawget(L, lua_upvalueindex(1)) != LUA_TNIL) return 1;
+  lua_pop(L, 1);
+  const char* key = lua_type(L, 2) == LUA_TSTRING ? lua_tostring(L, 2) : "";
+  if (!std::strcmp(key, "dim")) return lua_pushinteger(L, t.dim()), 1;
+  if (!std::strcmp(key, "duration")) return lua_pushnumber(L, t.duration()), 1;
+  if (!std::strcmp(key, "space")) return lua_pushstring(L, t.space() == TrajectorySpace::Joint ? "joint" : "task"), 1;
+  if (!std::strcmp(key, "description")) return lua_pushstring(L, t.describe().c_str()), 1;
+  throw LuaError(cat("Trajectory has no field '", key, "' (fields: dim, duration, space, description; method: at)"));
+}
+
+int trajectoryTostring(lua_State* L) {
+  std::string s = "Trajectory: " + selfTrajectory(L).describe();
+  lua_pushstring(L, s.c_str());
+  return 1;
+}
+
+int trajectoryNewindex(lua_State* L) { throw LuaError(typeName(L, 1) + " is immutable"); }
+
+}  // namespace
+
+void registerTrajectories(lua_State* L) {
+  newMetatable(L, kTrajectoryType);
+  lua_pushcfunction(L, gcUserdata<TrajectoryPtr>), lua_setfield(L, -2, "__gc");
+  lua_newtable(L);
+  const luaL_Reg methods[] = {{"at", wrap<trajectoryAt>}, {nullptr, nullptr}};
+  setFunctions(L, methods);
+  lua_pushcclosure(L, wrap<trajectoryIndex>, 1), lua_setfield(L, -2, "__index");
+  lua_pushcfunction(L, wrap<trajectoryNewindex>), lua_setfield(L, -2, "__newindex");
+  lua_pushcfunction(L, wrap<trajectoryTostring>), lua_setfield(L, -2, "__tostring");
+  lua_pop(L, 1);
+
+  const luaL_Reg fns[] = {{"set_point", wrap<setPointFn>},       {"quintic", wrap<quinticFn>},
+                          {"straight_line", wrap<straightLineFn>}, {"circle", wrap<circleFn>},
+                          {"figure_eight", wrap<figureEightFn>},   {"via_points", wrap<viaPointsFn>},
+                          {nullptr, nullptr}};
+  setFunctions(L, fns);
+}
+
+}  // namespace osclab::lua
