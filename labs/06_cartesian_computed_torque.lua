@@ -19,22 +19,12 @@ local function ik(x)                             -- elbow up (q2 < 0)
   return vec{ math.atan(x[2], x[1]) - math.atan(L2 * s2, L1 + L2 * c2), math.atan(s2, c2) }
 end
 
---- The model's queries at (q, qd), read from the control context of a one-sample run of
---- `system` (the engine's Simbody model): M, Cqd, g, J, Jdqd, x, Lambda, and qdd = M^-1 (tau - C qd - g)
---- for the optional `tau`.
+--- The model's queries at (q, qd), from the engine's Simbody model of `system`: M, Cqd, g, J,
+--- Jdqd, x, Lambda, and qdd = M^-1 (tau - C qd - g) for the optional `tau`.
 local function model_at(system, q, qd, tau)
-  local n = #q
-  local snap
-  osclab.simulate{ plant = system, model = system, q0 = q, qd0 = qd or vec.zeros(n), duration = 1e-3,
-    rate = 1000, record = false,
-    controller = function(ctx)
-      if not snap then
-        snap = { M = ctx.M, Cqd = ctx.Cqd, g = ctx.g, J = ctx.J, Jdqd = ctx.Jdqd, x = ctx.x, Lambda = ctx.Lambda }
-        if tau then snap.qdd = ctx:forward_dynamics(tau) end
-      end
-      return vec.zeros(n)
-    end }
-  return snap
+  local m = system:model(q, qd or vec.zeros(#q))
+  return { M = m.M, Cqd = m.Cqd, g = m.g, J = m.J, Jdqd = m.Jdqd, x = m.x, Lambda = m.Lambda,
+           qdd = tau and m:forward_dynamics(tau) or nil }
 end
 
 

@@ -11,22 +11,12 @@ local arm = osclab.three_link_arm{}           -- links 1.0, 0.8, 0.6 m; rods 1.0
 local KP = 150
 local KV = 2 * math.sqrt(KP)
 
---- The model's queries at (q, qd), read from the control context of a one-sample run of
---- `system` (the engine's Simbody model): M, Cqd, g, J, Jdqd, x, Lambda, and qdd = M^-1 (tau - C qd - g)
---- for the optional `tau`.
+--- The model's queries at (q, qd), from the engine's Simbody model of `system`: M, Cqd, g, J,
+--- Jdqd, x, Lambda, and qdd = M^-1 (tau - C qd - g) for the optional `tau`.
 local function model_at(system, q, qd, tau)
-  local n = #q
-  local snap
-  osclab.simulate{ plant = system, model = system, q0 = q, qd0 = qd or vec.zeros(n), duration = 1e-3,
-    rate = 1000, record = false,
-    controller = function(ctx)
-      if not snap then
-        snap = { M = ctx.M, Cqd = ctx.Cqd, g = ctx.g, J = ctx.J, Jdqd = ctx.Jdqd, x = ctx.x, Lambda = ctx.Lambda }
-        if tau then snap.qdd = ctx:forward_dynamics(tau) end
-      end
-      return vec.zeros(n)
-    end }
-  return snap
+  local m = system:model(q, qd or vec.zeros(#q))
+  return { M = m.M, Cqd = m.Cqd, g = m.g, J = m.J, Jdqd = m.Jdqd, x = m.x, Lambda = m.Lambda,
+           qdd = tau and m:forward_dynamics(tau) or nil }
 end
 
 
