@@ -141,6 +141,11 @@ int practiceRun(const Lab& lab, const PracticeOptions& options, std::ostream& ou
     const Json* s = r.rowSummary();
     std::string controller = ex.controller;
     if (controller.empty() && s && s->contains("label")) controller = (*s)["label"].get<std::string>();
+    // A student function as a controller has no Lua source of its own: name it by what it calls.
+    if (controller.find("[C]") != std::string::npos) {
+      controller.clear();
+      for (const std::string& u : ex.uses) controller += (controller.empty() ? "" : ", ") + u;
+    }
     std::vector<std::string> row{ex.name, controller.empty() ? "-" : controller, ex.task.empty() ? "-" : ex.task};
     if (s) {
       for (const char* k : {"final_error", "max_error", "settling_time", "peak_torque"})
