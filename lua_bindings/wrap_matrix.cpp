@@ -6,6 +6,7 @@
 #include <cmath>
 #include <cstring>
 
+#include "lua_bindings/bindings.hpp"
 #include "lua_bindings/matrix.hpp"
 #include "lua_bindings/osclab_lua.hpp"
 
@@ -914,6 +915,8 @@ int registerMatrices(lua_State* L) {
 
 int openMatrices(lua_State* L) {
   registerMatrices(L);
+  // A control context copied into this state (copyValue) needs its metatable here; no global.
+  registerContext(L);
   return 0;
 }
 

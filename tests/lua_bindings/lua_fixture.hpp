@@ -29,9 +29,9 @@ class LuaFixture {
   LuaFixture& operator=(const LuaFixture&) = delete;
 
   /// Runs `code`, leaving its results on the stack (popped by the helpers below).
-  void run(const std::string& code, int results = 0) {
+  void run(const std::string& code, int results = 0, const char* chunkName = "=snippet") {
     int top = lua_gettop(L);
-    if (luaL_loadbuffer(L, code.data(), code.size(), "=snippet") != LUA_OK || lua_pcall(L, 0, results, 0) != LUA_OK) {
+    if (luaL_loadbuffer(L, code.data(), code.size(), chunkName) != LUA_OK || lua_pcall(L, 0, results, 0) != LUA_OK) {
       std::string msg = lua_tostring(L, -1) ? lua_tostring(L, -1) : "(non-string error)";
       lua_settop(L, top);
       throw std::runtime_error(msg);

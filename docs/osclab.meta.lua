@@ -1,0 +1,591 @@
+---@meta osclab
+-- LuaLS / EmmyLua annotations for the osclab Lua API (docs/lua_api.md). Not executed: point your
+-- editor's Lua language server at this folder ("workspace.library") for completion and hints.
+
+-- ---------------------------------------------------------------------------------------------
+-- Vectors and matrices
+-- ---------------------------------------------------------------------------------------------
+
+---A column vector of numbers (1-based). `#v` is its size; `v[i]` reads and writes entry i.
+---@class osclab.Vec
+---@operator add(osclab.Vec|number): osclab.Vec
+---@operator sub(osclab.Vec|number): osclab.Vec
+---@operator mul(number): osclab.Vec
+---@operator mul(osclab.Mat): osclab.Mat
+---@operator div(number): osclab.Vec
+---@operator unm: osclab.Vec
+---@operator len: integer
+---@field [integer] number
+local Vec = {}
+
+---@return integer n
+function Vec:size() end
+---Euclidean norm, or the 1- or max-norm (p = 1 or math.huge).
+---@param p? number
+---@return number
+function Vec:norm(p) end
+---@return number
+function Vec:squared_norm() end
+---@param w osclab.Vec|number[]
+---@return number
+function Vec:dot(w) end
+---Cross product of two 3-vectors.
+---@param w osclab.Vec|number[]
+---@return osclab.Vec
+function Vec:cross(w) end
+---Element-wise product.
+---@param w osclab.Vec|number[]
+---@return osclab.Vec
+function Vec:cmul(w) end
+---@return number
+function Vec:sum() end
+---@return osclab.Vec
+function Vec:normalized() end
+---Entries i to j (inclusive, 1-based; j defaults to the end), like string.sub.
+---@param i integer
+---@param j? integer
+---@return osclab.Vec
+function Vec:sub(i, j) end
+---The 1 x n matrix.
+---@return osclab.Mat
+function Vec:transpose() end
+---@return number[]
+function Vec:totable() end
+---@return osclab.Vec
+function Vec:copy() end
+
+---A matrix of numbers. `m[i]` is a live view of row i, so `m[i][j]` reads and writes entry (i, j).
+---@class osclab.Mat
+---@field rows integer
+---@field cols integer
+---@operator add(osclab.Mat|number): osclab.Mat
+---@operator sub(osclab.Mat|number): osclab.Mat
+---@operator mul(osclab.Vec): osclab.Vec
+---@operator mul(osclab.Mat): osclab.Mat
+---@operator mul(number): osclab.Mat
+---@operator div(number): osclab.Mat
+---@operator unm: osclab.Mat
+---@operator len: integer
+---@field [integer] osclab.MatRow
+local Mat = {}
+
+---A row of a matrix, writing through to it.
+---@class osclab.MatRow
+---@field [integer] number
+
+---@return integer rows, integer cols
+function Mat:size() end
+---@return osclab.Mat
+function Mat:transpose() end
+---The inverse of a square, non-singular matrix (an error otherwise: use pinv).
+---@return osclab.Mat
+function Mat:inverse() end
+---x with A x = b: exact for square A (an error if singular), least squares otherwise.
+---@param b osclab.Vec|osclab.Mat|number[]|number[][]
+---@return osclab.Vec|osclab.Mat
+function Mat:solve(b) end
+---Pseudo-inverse; singular values <= tol are dropped (default eps * max(rows, cols) * sigma_max).
+---@param tol? number
+---@return osclab.Mat
+function Mat:pinv(tol) end
+---Thin SVD: A = U * mat.diag(S) * V:transpose(), S descending.
+---@return osclab.Mat U, osclab.Vec S, osclab.Mat V
+function Mat:svd() end
+---Frobenius norm, or the 1-, 2- or max-norm.
+---@param p? number|"fro"
+---@return number
+function Mat:norm(p) end
+---@return number
+function Mat:det() end
+---@return number
+function Mat:trace() end
+---@param tol? number
+---@return integer
+function Mat:rank(tol) end
+---@param i integer
+---@return osclab.Vec
+function Mat:row(i) end
+---@param j integer
+---@return osclab.Vec
+function Mat:col(j) end
+---@param i integer
+---@param j integer
+---@return number
+function Mat:get(i, j) end
+---@param i integer
+---@param j integer
+---@param x number
+function Mat:set(i, j, x) end
+---Element-wise product.
+---@param n osclab.Mat|number[][]
+---@return osclab.Mat
+function Mat:cmul(n) end
+---@return number
+function Mat:sum() end
+---@return number[][]
+function Mat:totable() end
+---@return osclab.Mat
+function Mat:copy() end
+
+---@class osclab.VecLib
+---@overload fun(t: number[]|osclab.Vec): osclab.Vec
+---@overload fun(n: integer): osclab.Vec
+vec = {}
+---@param n integer
+---@return osclab.Vec
+function vec.zeros(n) end
+---@param n integer
+---@return osclab.Vec
+function vec.ones(n) end
+---The i-th column of the n x n identity.
+---@param n integer
+---@param i integer
+---@return osclab.Vec
+function vec.unit(n, i) end
+---@param x any
+---@return boolean
+function vec.is_vector(x) end
+
+---@class osclab.MatLib
+---@overload fun(rows: number[][]|osclab.Mat): osclab.Mat
+---@overload fun(rows: integer, cols?: integer): osclab.Mat
+mat = {}
+---@param rows integer
+---@param cols? integer
+---@return osclab.Mat
+function mat.zeros(rows, cols) end
+---@param rows integer
+---@param cols? integer
+---@return osclab.Mat
+function mat.ones(rows, cols) end
+---@param n integer
+---@return osclab.Mat
+function mat.identity(n) end
+---@param v osclab.Vec|number[]
+---@return osclab.Mat
+function mat.diag(v) end
+---@param x any
+---@return boolean
+function mat.is_matrix(x) end
+
+---@alias osclab.VecLike osclab.Vec|number[]
+---@alias osclab.Gain number|osclab.Vec|number[]
+
+-- ---------------------------------------------------------------------------------------------
+-- Plants and models
+-- ---------------------------------------------------------------------------------------------
+
+---@class osclab.LinkTable
+---@field name? string
+---@field length number        [m], required
+---@field mass number          [kg], required
+---@field com? osclab.VecLike   centre of mass in the link frame (default: mid-link)
+---@field inertia? number|osclab.Mat|number[][]  about the centre of mass (number: Izz)
+---@field axis? osclab.VecLike  joint axis (default z)
+---@field offset? osclab.VecLike joint position in the previous link's frame (default: its end)
+---@field rotation? osclab.Mat|number[][]
+---@field damping? number      [N m s/rad]
+---@field friction? number     Coulomb [N m]
+---@field torque_limit? number [N m]
+
+---A serial chain of revolute joints. Immutable: arm:with{...} makes a changed copy.
+---@class osclab.Arm
+---@field name string
+---@field dof integer
+---@field task_dim integer
+---@field task "planar"|"position"|"pose"
+---@field gravity osclab.Vec
+---@field end_effector osclab.Vec
+---@field poses table<string, osclab.Vec>
+---@field links osclab.LinkTable[]
+local Arm = {}
+
+---@class osclab.ArmChange
+---@field link? integer          1-based
+---@field mass_scale? number
+---@field inertia_scale? number
+---@field length_error? number   [m]
+---@field com_offset? osclab.VecLike [m]
+---@field payload? number        point mass at the end effector [kg]
+---@field knows_friction? boolean false: no damping or friction in the copy
+---@field links? osclab.ArmChange[]
+---@field name? string
+
+---A changed copy (a wrong model, or a plant with a payload).
+---@param change osclab.ArmChange
+---@return osclab.Arm
+function Arm:with(change) end
+---@param name string
+---@return osclab.Vec
+function Arm:pose(name) end
+---@param q? osclab.VecLike
+---@param qd? osclab.VecLike
+---@return osclab.Model
+function Arm:model(q, qd) end
+
+---m xdd + b xd + q x^3 = f (the notes' section 1).
+---@class osclab.SpringMassDamper
+---@field name string
+---@field mass number
+---@field damping number
+---@field stiffness number
+---@field force_limit number
+---@field dof integer
+local SpringMassDamper = {}
+---@param change {mass?: number, damping?: number, stiffness?: number, force_limit?: number, name?: string}
+---@return osclab.SpringMassDamper
+function SpringMassDamper:with(change) end
+---@param q? osclab.VecLike
+---@param qd? osclab.VecLike
+---@return osclab.Model
+function SpringMassDamper:model(q, qd) end
+
+---@alias osclab.Plant osclab.Arm|osclab.SpringMassDamper
+
+---The dynamics of a description at a state.
+---@class osclab.Model
+---@field q osclab.Vec
+---@field qd osclab.Vec
+---@field M osclab.Mat          mass matrix (n x n)
+---@field Cqd osclab.Vec        C(q, qd) qd
+---@field g osclab.Vec          gravity torque
+---@field J osclab.Mat          task Jacobian (m x n)
+---@field Jdqd osclab.Vec       Jdot qd
+---@field x osclab.Vec          task position
+---@field xdot osclab.Vec       J qd
+---@field Lambda osclab.Mat     (J M^-1 J^T)^-1
+---@field manipulability number sqrt(det(J J^T))
+---@field condition number      sigma_max / sigma_min of J
+---@field friction osclab.Vec
+---@field p osclab.Vec          end-effector point (3-D)
+---@field R osclab.Mat          end-effector orientation
+---@field joint_positions osclab.Vec[] base first, tip last
+---@field dof integer
+---@field task_dim integer
+local Model = {}
+---@param q osclab.VecLike
+---@param qd? osclab.VecLike
+---@return osclab.Model self
+function Model:set_state(q, qd) end
+---M qdd + C qd + g
+---@param qdd osclab.VecLike
+---@return osclab.Vec
+function Model:inverse_dynamics(qdd) end
+---M^-1 (tau - C qd - g)
+---@param tau osclab.VecLike
+---@return osclab.Vec
+function Model:forward_dynamics(tau) end
+
+-- ---------------------------------------------------------------------------------------------
+-- Trajectories and controllers
+-- ---------------------------------------------------------------------------------------------
+
+---@class osclab.Trajectory
+---@field dim integer
+---@field duration number
+---@field space "joint"|"task"
+---@field description string
+local Trajectory = {}
+---@param t number
+---@return osclab.Vec position, osclab.Vec velocity, osclab.Vec acceleration
+function Trajectory:at(t) end
+
+---@class osclab.SingularityOptions
+---@field method? "none"|"damped_least_squares"|"truncation"
+---@field max_damping? number
+---@field threshold? number
+---@field eigenvalue_floor? number
+
+---A built-in controller; its gains are fields (ctrl.kp, ...).
+---@class osclab.Controller
+---@field name string
+---@field kind string
+---@field gains table
+---@field [string] any
+local Controller = {}
+---A copy with some gains changed.
+---@param gains table
+---@return osclab.Controller
+function Controller:with(gains) end
+
+---What a Lua controller receives at every control sample (valid during that sample only).
+---@class osclab.Context
+---@field t number              sample time [s]
+---@field q osclab.Vec          measured joint positions
+---@field qd osclab.Vec         measured joint velocities
+---@field q_d osclab.Vec?       desired joint positions (joint trajectory)
+---@field qd_d osclab.Vec?
+---@field qdd_d osclab.Vec?
+---@field x_d osclab.Vec?       desired task position (task trajectory)
+---@field xd_d osclab.Vec?
+---@field xdd_d osclab.Vec?
+---@field gains table?          the `gains` given to osclab.simulate
+---@field M osclab.Mat          the model's M(q)
+---@field Cqd osclab.Vec        the model's C(q, qd) qd
+---@field g osclab.Vec          the model's g(q)
+---@field J osclab.Mat
+---@field Jdqd osclab.Vec
+---@field x osclab.Vec
+---@field xdot osclab.Vec
+---@field Lambda osclab.Mat
+---@field manipulability number
+---@field condition number
+---@field friction osclab.Vec
+---@field p osclab.Vec
+---@field R osclab.Mat
+---@field dof integer
+---@field task_dim integer
+local Context = {}
+---@param qdd osclab.VecLike
+---@return osclab.Vec
+function Context:inverse_dynamics(qdd) end
+---@param tau osclab.VecLike
+---@return osclab.Vec
+function Context:forward_dynamics(tau) end
+---Records an event of the run (result.events).
+---@param kind string
+---@param detail? string
+function Context:report(kind, detail) end
+
+---@alias osclab.ControlFunction fun(ctx: osclab.Context): osclab.Vec|number[]
+
+---@class osclab.ControllerTable
+---@field torque osclab.ControlFunction
+---@field name? string
+---@field reset? fun()
+
+-- ---------------------------------------------------------------------------------------------
+-- Simulation and results
+-- ---------------------------------------------------------------------------------------------
+
+---@class osclab.Disturbance
+---@field force osclab.VecLike  [N], at the end effector
+---@field start? number         [s]
+---@field stop? number          [s]
+---@field duration? number      [s], instead of stop
+
+---@class osclab.SimulateOptions
+---@field plant osclab.Plant
+---@field controller osclab.Controller|osclab.ControlFunction|osclab.ControllerTable
+---@field model? osclab.Plant    the controller's model (default: the plant)
+---@field trajectory? osclab.Trajectory
+---@field q0? osclab.VecLike|string  a vector or a pose name
+---@field qd0? osclab.VecLike
+---@field duration? number       [s] (5)
+---@field rate? number           [Hz] (1000)
+---@field integrator? "runge_kutta_merson"|"runge_kutta_feldberg"|"runge_kutta3"|"semi_explicit_euler2"|"explicit_euler"
+---@field accuracy? number       (1e-8)
+---@field torque_limit? osclab.Gain
+---@field noise? {q_std?: number, qd_std?: number, seed?: integer}
+---@field delay? boolean
+---@field disturbance? osclab.Disturbance|osclab.Disturbance[]
+---@field gains? table           ctx.gains of a Lua controller
+---@field label? string
+---@field record? boolean        (true)
+---@field max_joint_speed? number
+---@field max_joint_angle? number
+
+---@class osclab.Metrics
+---@field rms_error number
+---@field max_error number
+---@field final_error number
+---@field settling_time number  NaN if it never settles
+---@field overshoot number      [%]
+---@field peak_torque number    [N m]
+---@field torque_effort number  [N^2 m^2 s]
+
+---@class osclab.Event
+---@field t number
+---@field kind string
+---@field detail string
+
+---What osclab.simulate returns. Recorded channels are fields too (res.t, res.q, ...).
+---@class osclab.Result: osclab.Metrics
+---@field status "completed"|"diverged"
+---@field end_time number
+---@field reason string
+---@field label string
+---@field plant osclab.Plant
+---@field samples integer
+---@field saturated_samples integer
+---@field final_q osclab.Vec
+---@field final_qd osclab.Vec
+---@field wall_seconds number
+---@field events osclab.Event[]
+---@field metrics osclab.Metrics
+---@field channels string[]
+---@field t osclab.Vec
+---@field q osclab.Mat
+---@field qd osclab.Mat
+---@field tau osclab.Mat
+---@field tau_cmd osclab.Mat
+---@field x osclab.Mat
+---@field xd osclab.Mat
+---@field e osclab.Mat
+---@field [string] any
+local Result = {}
+---A recorded channel: a vector (one column) or a (samples x width) matrix.
+---@param name string
+---@return osclab.Vec|osclab.Mat
+function Result:channel(name) end
+---Writes every channel as CSV (relative paths land in the output folder); returns the path.
+---@param path string
+---@return string
+function Result:csv(path) end
+---The plain-table summary of the run (docs/authoring.md, "Outcomes").
+---@return table
+function Result:summary() end
+
+-- Plots (docs/plots.md). Each returns the path written (the text, for plot_terminal), or nil and
+-- the reason when gnuplot is missing.
+
+---@class osclab.PlotOptions
+---@field [integer] string        channel names, positional: res:plot{ "q", "q_d", file = "q.png" }
+---@field channel? string
+---@field channels? string[]
+---@field components? integer|integer[]
+---@field x? string               the abscissa channel ("t")
+---@field title? string
+---@field file string             .png, .svg or .pdf; relative paths land in the output folder
+---@field size? integer[]         { width, height } [px]
+
+---@class osclab.PlotXYOptions
+---@field snapshots? integer      arm drawings over the run (10)
+---@field target? osclab.VecLike
+---@field targets? osclab.VecLike[]
+---@field path? string            ("x")
+---@field desired? string|false   ("x_d")
+---@field title? string
+---@field file string
+---@field size? integer[]
+
+---@class osclab.AnimateOptions: osclab.PlotXYOptions
+---@field frames? integer         (100)
+
+---@class osclab.TerminalPlotOptions
+---@field [integer] string
+---@field channel? string
+---@field channels? string[]
+---@field components? integer|integer[]
+---@field x? string
+---@field title? string
+---@field width? integer
+---@field height? integer
+---@field print? boolean          (true)
+
+---Time series of recorded channels.
+---@param opts osclab.PlotOptions
+---@return string|nil path, string? why
+function Result:plot(opts) end
+---The tip's XY path with the arm drawn at snapshots (equal axes).
+---@param opts osclab.PlotXYOptions
+---@return string|nil path, string? why
+function Result:plot_xy(opts) end
+---An animated GIF of the arm.
+---@param opts osclab.AnimateOptions
+---@return string|nil path, string? why
+function Result:animate(opts) end
+---A plot in the terminal (gnuplot's dumb terminal), printed and returned.
+---@param opts osclab.TerminalPlotOptions
+---@return string|nil text, string? why
+function Result:plot_terminal(opts) end
+
+-- ---------------------------------------------------------------------------------------------
+-- The osclab table
+-- ---------------------------------------------------------------------------------------------
+
+---@class osclab
+---@field version string
+---@field vec osclab.VecLib
+---@field mat osclab.MatLib
+osclab = {}
+
+---@param opts? {masses?: "uniform_rods"|"point_masses", l1?: number, l2?: number, m1?: number, m2?: number, damping?: osclab.Gain, friction?: osclab.Gain, torque_limit?: osclab.Gain, gravity?: osclab.VecLike, name?: string}
+---@return osclab.Arm
+function osclab.two_link_arm(opts) end
+---@param opts? {l1?: number, l2?: number, l3?: number, m1?: number, m2?: number, m3?: number, damping?: osclab.Gain, friction?: osclab.Gain, torque_limit?: osclab.Gain, gravity?: osclab.VecLike, name?: string}
+---@return osclab.Arm
+function osclab.three_link_arm(opts) end
+---@param opts? {damping?: osclab.Gain, friction?: osclab.Gain, torque_limit?: osclab.Gain, gravity?: osclab.VecLike, name?: string}
+---@return osclab.Arm
+function osclab.spatial_arm(opts) end
+---@param opts {name?: string, links: osclab.LinkTable[], gravity?: osclab.VecLike, end_effector?: osclab.VecLike, task?: "planar"|"position"|"pose", poses?: table<string, osclab.VecLike>}
+---@return osclab.Arm
+function osclab.arm(opts) end
+---@param opts? {mass?: number, damping?: number, stiffness?: number, force_limit?: number, name?: string}
+---@return osclab.SpringMassDamper
+function osclab.spring_mass_damper(opts) end
+---@param plant osclab.Plant
+---@param q? osclab.VecLike
+---@param qd? osclab.VecLike
+---@return osclab.Model
+function osclab.model(plant, q, qd) end
+
+---@param opts {q?: osclab.VecLike, x?: osclab.VecLike, target?: osclab.VecLike, space?: "joint"|"task"}
+---@return osclab.Trajectory
+function osclab.set_point(opts) end
+---@param opts {from: osclab.VecLike, to: osclab.VecLike, duration: number, start_time?: number, space?: "joint"|"task"}
+---@return osclab.Trajectory
+function osclab.quintic(opts) end
+---@param opts {from: osclab.VecLike, to: osclab.VecLike, duration: number, start_time?: number}
+---@return osclab.Trajectory
+function osclab.straight_line(opts) end
+---@param opts {centre?: osclab.VecLike, center?: osclab.VecLike, radius: number, period: number, phase?: number}
+---@return osclab.Trajectory
+function osclab.circle(opts) end
+---@param opts {centre?: osclab.VecLike, center?: osclab.VecLike, width: number, height: number, period: number}
+---@return osclab.Trajectory
+function osclab.figure_eight(opts) end
+---@param opts {points: osclab.VecLike[], times: osclab.VecLike, space?: "joint"|"task"}
+---@return osclab.Trajectory
+function osclab.via_points(opts) end
+
+---f = alpha f' + beta on the spring-mass-damper (section 1).
+---@param gains? {kp?: number, kv?: number}
+---@return osclab.Controller
+function osclab.alpha_beta(gains) end
+---tau = Kp (q_d - q) + Kv (qd_d - qd) [+ g(q)]
+---@param gains {kp: osclab.Gain, kv: osclab.Gain, gravity_compensation?: boolean}
+---@return osclab.Controller
+function osclab.joint_pd(gains) end
+---tau = M (qdd_d + Kv ed + Kp e) + C qd + g (eq. 2)
+---@param gains {kp: osclab.Gain, kv: osclab.Gain}
+---@return osclab.Controller
+function osclab.computed_torque(gains) end
+---Inverse kinematics of x_d, then joint computed torque (section 3).
+---@param gains {kp: osclab.Gain, kv: osclab.Gain, elbow_up?: boolean, acceleration?: "analytic"|"numerical_difference", ik_iterations?: integer, ik_tolerance?: number, singularity?: osclab.SingularityOptions}
+---@return osclab.Controller
+function osclab.joint_space_ik(gains) end
+---tau = Kp J^-1 (x_d - x) + Kv J^-1 (xd_d - xdot) - D qd [+ g] (section 4.1)
+---@param gains {kp: osclab.Gain, kv: osclab.Gain, joint_damping?: osclab.Gain, gravity_compensation?: boolean, singularity?: osclab.SingularityOptions}
+---@return osclab.Controller
+function osclab.inverse_jacobian(gains) end
+---F = K (x_d - x) - D xdot, tau = J^T F [- Dq qd] [+ g] (section 4.2)
+---@param gains {stiffness: osclab.Gain, damping: osclab.Gain, joint_damping?: osclab.Gain, gravity_compensation?: boolean}
+---@return osclab.Controller
+function osclab.jacobian_transpose(gains) end
+---F = Lambda F' + mu + p, tau = J^T F [+ N^T tau0] (section 5)
+---@param gains {kp: osclab.Gain, kv: osclab.Gain, jdot?: "simbody"|"finite_difference"|"auto_diff", singularity?: osclab.SingularityOptions, posture?: osclab.VecLike, posture_kp?: osclab.Gain, posture_kv?: osclab.Gain}
+---@return osclab.Controller
+function osclab.cartesian_computed_torque(gains) end
+---@return osclab.Controller
+function osclab.zero_torque() end
+
+---Several runs overlaid: results = { res1, res2 } (labels in the legend).
+---@param opts osclab.PlotOptions|{results: osclab.Result|osclab.Result[]}
+---@return string|nil path, string? why
+function osclab.plot(opts) end
+---@param opts osclab.PlotXYOptions|{results: osclab.Result|osclab.Result[]}
+---@return string|nil path, string? why
+function osclab.plot_xy(opts) end
+---@param opts osclab.AnimateOptions|{result: osclab.Result}
+---@return string|nil path, string? why
+function osclab.animate(opts) end
+---@param opts osclab.TerminalPlotOptions|{results: osclab.Result|osclab.Result[]}
+---@return string|nil text, string? why
+function osclab.plot_terminal(opts) end
+
+---Runs the plant under the controller; a diverging run is a Result with status "diverged".
+---@param opts osclab.SimulateOptions
+---@return osclab.Result
+function osclab.simulate(opts) end
