@@ -602,6 +602,11 @@ int absentGlobal(lua_State* L) {
         markAbsent(L, name);
         raiseAbort(L, implOf(L));
       }
+    // Strict globals: a misspelt name is an error at the student's line, not a silent nil.
+    luaL_where(L, 1);  // level 1: the student function that read the global
+    lua_pushfstring(L, "undefined global '%s'", k);
+    lua_concat(L, 2);
+    return lua_error(L);
   }
   return 0;
 }

@@ -9,7 +9,7 @@ using namespace osclab::test;
 using Catch::Matchers::Contains;
 using Catch::Matchers::StartsWith;
 
-TEST_CASE("--version and --help answer at once with exit code 0", "[app]") {
+TEST_CASE("osclab --version and --help answer at once with exit code 0", "[app]") {
   Result v = runOsclab("--version");
   CHECK(v.code == 0);
   CHECK_THAT(v.out, StartsWith("osclab "));

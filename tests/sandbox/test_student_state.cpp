@@ -125,6 +125,12 @@ TEST_CASE("syntax, runtime, missing and shape errors name the file and line", "[
     CHECK_THAT(e.what(), Catch::Contains("does not define the function 'controller'"));
     CHECK(lua_gettop(lab.L) == 0);
   }
+  SECTION("reading an undefined global is an error at the student's line, not nil") {
+    Loaded s("return { f = function(a, b)\n  return a + kp_typo\nend }");
+    auto e = errorOf([&] { callNumbers(s.state, "f", 1, 0); });
+    CHECK(e.kind() == Kind::Runtime);
+    CHECK(std::string(e.what()) == "my.lua:2: undefined global 'kp_typo'");
+  }
   SECTION("an unreadable file") {
     StudentState s(fastLimits());
     auto e = errorOf([&] { s.load("/nonexistent/x.lua", "x.lua"); });
