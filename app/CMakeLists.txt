@@ -1,5 +1,11 @@
-# The `osclab` executable: the command line over the grader (practice runs, grading, Gradescope,
-# new-lab skeletons). The new-lab templates in templates/ are embedded into the binary.
+# The `osclab` command, two programs (docs/architecture.md):
+#   osclab       the front end users run: parses the command line and answers --help, --version
+#                and usage errors itself, linking none of the engine (fast start-up); for the
+#                rest it executes the core, found next to it or in libexec/osclab/;
+#   osclab-core  the full program over the grader (practice runs, grading, Gradescope, new-lab
+#                skeletons), parsing the same command line with the same code (command_line.cpp).
+# Building the target `osclab` builds both. The new-lab templates in templates/ are embedded
+# into the core.
 find_package(CLI11 CONFIG REQUIRED)
 
 set(template_names lab starter solution handout)
@@ -16,15 +22,33 @@ string(APPEND template_text "}  // namespace osclab::app\n")
 file(WRITE "${template_cpp}.tmp" "${template_text}")
 configure_file("${template_cpp}.tmp" "${template_cpp}" COPYONLY)
 
-add_executable(osclab main.cpp new_lab.cpp "${template_cpp}")
-target_include_directories(osclab PRIVATE "${PROJECT_SOURCE_DIR}")
-target_link_libraries(osclab PRIVATE osclab_grader CLI11::CLI11 osclab_warnings)
-target_compile_definitions(osclab PRIVATE
-  OSCLAB_VERSION="${PROJECT_VERSION}"
+# The command line, help text and version: the one copy both programs link.
+add_library(osclab_command_line STATIC command_line.cpp)
+target_include_directories(osclab_command_line PUBLIC "${PROJECT_SOURCE_DIR}")
+target_link_libraries(osclab_command_line PRIVATE CLI11::CLI11 osclab_warnings)
+target_compile_definitions(osclab_command_line PRIVATE OSCLAB_VERSION="${PROJECT_VERSION}")
+
+add_executable(osclab_core main.cpp new_lab.cpp "${template_cpp}")
+set_target_properties(osclab_core PROPERTIES OUTPUT_NAME osclab-core)
+target_include_directories(osclab_core PRIVATE "${PROJECT_SOURCE_DIR}")
+target_link_libraries(osclab_core PRIVATE osclab_command_line osclab_grader osclab_warnings)
+target_compile_definitions(osclab_core PRIVATE
   OSCLAB_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
   OSCLAB_INSTALLED_SOURCE_DIR="${OSCLAB_DATA_DIR}/src")
 
+# The installed core's folder relative to the installed front end's (../libexec/osclab by default).
+set(OSCLAB_CORE_INSTALL_DIR "${CMAKE_INSTALL_LIBEXECDIR}/osclab")
+file(RELATIVE_PATH core_from_bindir "${CMAKE_INSTALL_FULL_BINDIR}" "${CMAKE_INSTALL_FULL_LIBEXECDIR}/osclab")
+add_executable(osclab front_end.cpp)
+target_link_libraries(osclab PRIVATE osclab_command_line osclab_warnings)
+target_compile_definitions(osclab PRIVATE OSCLAB_CORE_FROM_BINDIR="${core_from_bindir}")
+# For tests/app, which checks the installed layout.
+set_target_properties(osclab PROPERTIES OSCLAB_CORE_FROM_BINDIR "${core_from_bindir}")
+# Whoever builds (or runs) `osclab` needs the core next to it.
+add_dependencies(osclab osclab_core)
+
 install(TARGETS osclab RUNTIME DESTINATION "${CMAKE_INSTALL_BINDIR}")
+install(TARGETS osclab_core RUNTIME DESTINATION "${OSCLAB_CORE_INSTALL_DIR}")
 # The sources `osclab gradescope` bundles, for an installed osclab without its source tree.
 foreach(dir cmake engine plot lua_bindings grader app sandbox)
   if(EXISTS "${PROJECT_SOURCE_DIR}/${dir}")

@@ -2,13 +2,16 @@
 # bench_commands.sh: what the osclab command costs end to end (docs/performance.md, issue 7).
 #   - grading one submission of lab 03 (the reference solution), best of 3;
 #   - a class of 4 copies of it in a folder (one subfolder per student) with --jobs 1 and 2;
-#   - `osclab --version` start-up, median of 20 runs.
+#   - `osclab --version` start-up, median of 20 runs: the command users run (the front end, which
+#     answers alone), and beside it `osclab-core --version`, the full program's start-up (Simbody,
+#     LAPACK, Lua loaded), which every other command pays once.
 # Times are wall (real) and CPU (user + sys of the command and its children), from bash's `time`.
 # Usage: bench/bench_commands.sh [BUILD_DIR]   (BUILD_DIR relative to the repository root; default build-lead).
 set -euo pipefail
 cd "$(dirname "$0")/.."
 build=${1:-build-lead}
 osclab=$build/app/osclab
+core=$build/app/osclab-core
 lab=labs/03_jacobian_transpose.lua
 sol=solutions/03_jacobian_transpose.lua
 tmp=$(mktemp -d)
@@ -36,8 +39,14 @@ for j in 1 2; do
   row "grade lab 03, class of 4, --jobs $j (best of 2)" - \
     "$(best 2 "$osclab" grade "$lab" "$tmp/class" --gradebook "$tmp/grades$j.csv" --jobs $j --out "$tmp/out$j" --no-progress)"
 done
-for _ in $(seq 20); do timeit "$osclab" --version; done >"$tmp/version"
-sort -n "$tmp/version" | awk '{ w[NR] = $1; c[NR] = $2 } END { m = int((NR + 1) / 2);
-  printf "%-46s %10.4f %10.4f\n", "osclab --version (median of 20, ms below)", w[m], c[m];
-  printf "%-46s %10.1f %10.1f\n", "  in ms", 1000 * w[m], 1000 * c[m] }'
+# median20 WHAT CMD...: the run with the median wall time of 20, in s and in ms.
+median20() {
+  local what=$1; shift
+  for _ in $(seq 20); do timeit "$@"; done | sort -n | awk -v what="$what" '{ w[NR] = $1; c[NR] = $2 }
+    END { m = int((NR + 1) / 2);
+      printf "%-46s %10.4f %10.4f\n", what " (median of 20, ms below)", w[m], c[m];
+      printf "%-46s %10.1f %10.1f\n", "  in ms", 1000 * w[m], 1000 * c[m] }'
+}
+median20 "osclab --version" "$osclab" --version
+median20 "osclab-core --version" "$core" --version
 grep -c . "$tmp/grades1.csv" >/dev/null && echo "gradebook rows (header + students): $(wc -l <"$tmp/grades1.csv")"

@@ -36,7 +36,7 @@ apt-get install -y -qq --no-install-recommends \
   libcli11-dev nlohmann-json3-dev gnuplot-nox
 cmake -S "$here/osclab" -B "$here/build" -DCMAKE_BUILD_TYPE=Release -DBUILD_TESTING=OFF
 cmake --build "$here/build" -j "$(nproc)" --target osclab
-install -m 0755 "$here/build/app/osclab" /usr/local/bin/osclab
+cmake --install "$here/build"
 osclab --version
 )sh";
 

@@ -1,9 +1,16 @@
 # The `osclab` command's tests: they run the built executable and read what it prints and writes.
 find_package(nlohmann_json 3 REQUIRED)
-add_executable(test_app test_command.cpp test_new_lab.cpp test_gradescope.cpp)
+add_executable(test_app test_command.cpp test_new_lab.cpp test_gradescope.cpp test_front_end.cpp)
 target_link_libraries(test_app PRIVATE osclab_test_main nlohmann_json::nlohmann_json)
+# The front end (OSCLAB_EXE), the core, and what test_front_end.cpp needs to install them.
 target_compile_definitions(test_app PRIVATE
   OSCLAB_EXE="$<TARGET_FILE:osclab>"
+  OSCLAB_CORE_EXE="$<TARGET_FILE:osclab_core>"
+  OSCLAB_CORE_FROM_BINDIR="$<TARGET_PROPERTY:osclab,OSCLAB_CORE_FROM_BINDIR>"
+  OSCLAB_EXPECTED_VERSION="${PROJECT_VERSION}"
+  OSCLAB_CMAKE="${CMAKE_COMMAND}"
+  OSCLAB_BINARY_DIR="${PROJECT_BINARY_DIR}"
+  OSCLAB_INSTALL_BINDIR="${CMAKE_INSTALL_FULL_BINDIR}"
   OSCLAB_FIXTURES="${PROJECT_SOURCE_DIR}/tests/grader/fixtures")
 add_dependencies(test_app osclab)
 catch_discover_tests(test_app)

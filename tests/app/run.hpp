@@ -43,10 +43,11 @@ struct Result {
   std::string out, err;
 };
 
-/// Runs `osclab ARGS` (in folder `cwd` if given, with `env` assignments before it).
-inline Result runOsclab(const std::string& args, const std::string& cwd = "", const std::string& env = "") {
+/// Runs `PROGRAM ARGS` (in folder `cwd` if given, with `env` assignments before it).
+inline Result runProgram(const std::string& program, const std::string& args, const std::string& cwd = "",
+                         const std::string& env = "") {
   TempDir io;
-  std::string cmd = (cwd.empty() ? "" : "cd '" + cwd + "' && ") + env + " '" + OSCLAB_EXE + "' " + args + " >'" +
+  std::string cmd = (cwd.empty() ? "" : "cd '" + cwd + "' && ") + env + " '" + program + "' " + args + " >'" +
                     (io / "out") + "' 2>'" + (io / "err") + "' </dev/null";
   const int status = std::system(cmd.c_str());
   Result r;
@@ -54,6 +55,11 @@ inline Result runOsclab(const std::string& args, const std::string& cwd = "", co
   r.out = readText(io / "out");
   r.err = readText(io / "err");
   return r;
+}
+
+/// Runs `osclab ARGS`, the built command (the front end, which executes the core).
+inline Result runOsclab(const std::string& args, const std::string& cwd = "", const std::string& env = "") {
+  return runProgram(OSCLAB_EXE, args, cwd, env);
 }
 
 inline int shell(const std::string& cmd) {

@@ -20,7 +20,10 @@ TEST_CASE("the autograder zip grades a submission into results/results.json", "[
                         "osclab/CMakeLists.txt", "osclab/grader/grading.cpp", "osclab/app/main.cpp"})
     CHECK(std::filesystem::exists(dir / ("ag/source/" + std::string(f))));
   CHECK(shell("test -x '" + (dir / "ag/source/run_autograder") + "' && test -x '" + (dir / "ag/source/setup.sh") + "'") == 0);
-  CHECK_THAT(readText(dir / "ag/source/setup.sh"), Contains("apt-get install") && Contains("libsimbody-dev"));
+  // Installed with the project's install rules, so the front end finds its core (osclab-core) in libexec/osclab
+  // (test_front_end.cpp runs them).
+  CHECK_THAT(readText(dir / "ag/source/setup.sh"), Contains("apt-get install") && Contains("libsimbody-dev") &&
+                                                       Contains("--target osclab\n") && Contains("cmake --install \"$here/build\"\n"));
 
   writeText(dir / "ag/submission/my_lab.lua", readText(fixture("subs/missing_scale.lua")));
   const std::string env = "OSCLAB_AUTOGRADER_ROOT='" + (dir / "ag") + "' OSCLAB_BIN='" + OSCLAB_EXE + "'";

@@ -1,0 +1,61 @@
+// The `osclab` command line: what each command takes, the help text, the version, and every
+// usage error the command line alone decides. Shared by the two programs of the command
+// (docs/architecture.md):
+//   - the front end `osclab` (front_end.cpp), which links none of the engine, so that --help,
+//     --version and a bad command line answer in about a millisecond; for anything else it
+//     executes the core;
+//   - the core `osclab-core` (main.cpp), the full program, which parses the same command line
+//     with the same code and runs it.
+// So nothing here may need the engine, Simbody or Lua: only the C++ library and CLI11.
+#pragma once
+
+#include <optional>
+#include <string>
+#include <variant>
+#include <vector>
+
+namespace osclab::app {
+
+/// Exit codes: 0 done (every check passed), 1 a check failed, 2 bad usage or a script error.
+constexpr int kDone = 0, kChecksFailed = 1, kUsage = 2;
+
+/// `osclab LAB.lua [--solution FILE] [--out DIR] [lab arguments]`
+struct PracticeCommand {
+  std::string lab, solution, out;
+  std::vector<std::string> labArgs;
+};
+
+/// `osclab grade LAB.lua SUBMISSION [--json FILE] [--junit FILE] [--out DIR] [--gradebook CSV --jobs N]`
+struct GradeCommand {
+  std::string lab, submission, json, junit, gradebook, out;
+  int jobs = 1;
+  bool noProgress = false;
+};
+
+/// `osclab gradescope LAB.lua [-o autograder.zip]`
+struct GradescopeCommand {
+  std::string lab, zip;
+};
+
+/// `osclab new-lab NAME [--dir DIR] [--title TITLE]`
+struct NewLabCommand {
+  std::string name, dir = ".", title;
+};
+
+using Command = std::variant<PracticeCommand, GradeCommand, GradescopeCommand, NewLabCommand>;
+
+/// What the command line asks for. Without a command, parsing alone answered it (--help,
+/// --version, a usage error), has printed the answer to stdout or stderr, and `exitCode` is the
+/// program's exit code.
+struct ParsedCommandLine {
+  std::optional<Command> command;
+  int exitCode = kDone;
+};
+
+/// Parses `osclab`'s argv. Reads the file system only to say whether the lab script exists.
+ParsedCommandLine parseCommandLine(int argc, char** argv);
+
+/// Prints "COMMAND: MESSAGE" and where to find the usage to stderr; returns kUsage.
+int usageError(const std::string& command, const std::string& message);
+
+}  // namespace osclab::app
