@@ -41,9 +41,10 @@ set(OSCLAB_CORE_INSTALL_DIR "${CMAKE_INSTALL_LIBEXECDIR}/osclab")
 file(RELATIVE_PATH core_from_bindir "${CMAKE_INSTALL_FULL_BINDIR}" "${CMAKE_INSTALL_FULL_LIBEXECDIR}/osclab")
 add_executable(osclab front_end.cpp)
 target_link_libraries(osclab PRIVATE osclab_command_line osclab_warnings)
-# The C++ library linked in: one shared library fewer to load and relocate, ~30 % less start-up
-# CPU time (docs/performance.md). Nothing else in this process uses a C++ library of its own.
-target_link_options(osclab PRIVATE -static-libstdc++ -static-libgcc)
+# Linked statically: no dynamic loader, no libstdc++ to load and relocate, about half the
+# start-up CPU time of a dynamically linked C++ program (docs/performance.md). It only parses
+# its arguments and calls execv: nothing in it needs what static glibc lacks (NSS, dlopen).
+target_link_options(osclab PRIVATE -static)
 target_compile_definitions(osclab PRIVATE OSCLAB_CORE_FROM_BINDIR="${core_from_bindir}")
 # For tests/app, which checks the installed layout.
 set_target_properties(osclab PROPERTIES OSCLAB_CORE_FROM_BINDIR "${core_from_bindir}")
