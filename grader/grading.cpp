@@ -3,11 +3,15 @@
 
 #include <fcntl.h>
 #include <poll.h>
+#include <sched.h>
 #include <signal.h>
+#include <sys/mman.h>
+#include <sys/prctl.h>
 #include <sys/wait.h>
 #include <unistd.h>
 
 #include <algorithm>
+#include <atomic>
 #include <chrono>
 #include <cmath>
 #include <cstdio>
@@ -33,6 +37,19 @@ std::string fmtPoints(double x) {
   else
     std::snprintf(buf, sizeof buf, "%.2f", x);
   return buf;
+}
+
+bool writeAll(int fd, const std::string& s) {
+  std::size_t done = 0;
+  while (done < s.size()) {
+    ssize_t n = ::write(fd, s.data() + done, s.size() - done);
+    if (n < 0) {
+      if (errno == EINTR) continue;
+      return false;
+    }
+    done += static_cast<std::size_t>(n);
+  }
+  return true;
 }
 
 std::string indent(const std::string& text, const std::string& pad) {
@@ -115,27 +132,187 @@ std::string findSolutionFile(const Lab& lab, const std::string& submission) {
                            lab.id + ".lua");
 }
 
-ReferenceProvider computeReferences(const Lab& lab, const std::string& outputDirectory) {
-  return [&lab, outputDirectory](const std::vector<RunKey>& keys) {
+namespace {
+
+// The provider computeReferences returns. gradeSubmission recognises it (std::function::target)
+// and runs its reference runs on its lanes beside the student's runs, instead of after them.
+struct ComputedReferences {
+  const Lab* lab;
+  std::string outputDirectory;
+
+  // The reference solution to run, or nothing (with the reason) when the lab has none.
+  bool solution(Solution& s, std::string& missing) const {
+    if (lab->solution.empty()) {
+      missing = "the lab declares no reference solution (osclab.lab{ solution = ... })";
+      return false;
+    }
+    std::error_code ec;
+    if (!fs::exists(lab->solution, ec)) {
+      missing = "the reference solution " + displayPath(lab->solution) + " does not exist";
+      return false;
+    }
+    s = Solution{lab->solution, fs::path(lab->solution).filename().string(), true};
+    return true;
+  }
+
+  std::map<std::string, RunRecord> operator()(const std::vector<RunKey>& keys) const {
     std::map<std::string, RunRecord> out;
     if (keys.empty()) return out;
-    if (lab.solution.empty() || !fs::exists(lab.solution)) {
+    Solution ref;
+    std::string missing;
+    if (!solution(ref, missing)) {
       for (const RunKey& k : keys) {
         RunRecord r;
         r.kind = "lab error";
-        r.error = lab.solution.empty() ? "the lab declares no reference solution (osclab.lab{ solution = ... })"
-                                       : "the reference solution " + displayPath(lab.solution) + " does not exist";
+        r.error = missing;
         out[k.key()] = r;
       }
       return out;
     }
-    Solution ref{lab.solution, fs::path(lab.solution).filename().string(), true};
     RunOptions o;
     o.grading = true;
     o.outputDirectory = outputDirectory;
-    return runAll(lab, keys, ref, o);
-  };
+    return runAll(*lab, keys, ref, o);
+  }
+};
+
+}  // namespace
+
+ReferenceProvider computeReferences(const Lab& lab, const std::string& outputDirectory) {
+  return ComputedReferences{&lab, outputDirectory};
 }
+
+int defaultGradingJobs() {
+  cpu_set_t set;
+  CPU_ZERO(&set);
+  if (sched_getaffinity(0, sizeof set, &set) == 0) return std::max(1, CPU_COUNT(&set));
+  const long n = ::sysconf(_SC_NPROCESSORS_ONLN);
+  return n > 0 ? static_cast<int>(n) : 1;
+}
+
+namespace {
+
+// One experiment run to do: which run, with which solution.
+struct RunTask {
+  const RunKey* key;
+  const Solution* solution;
+};
+
+RunRecord laneDied(const RunTask& t, const std::string& why) {
+  RunRecord r;
+  r.kind = "grader error";
+  r.error = "the grading process running experiment '" + t.key->name + "' " + why;
+  return r;
+}
+
+// Runs `tasks` (each in its own forked worker, runExperiment) on `lanes` processes at once: this
+// process and lanes - 1 forked helpers, each taking the next task from a counter they share, so
+// the cores stay busy whatever the runs cost. Returns the records in the order of `tasks`; the
+// records are those of a sequential run apart from their timings.
+//
+// Who holds what (docs/grading.md): tasks are taken in order and the student's come first, so a
+// lane that has taken a reference run never takes a student run after it; and this process reads
+// the helpers' records only when its own lane is done. No student worker is therefore ever
+// forked from a process that holds a reference outcome.
+std::vector<RunRecord> runTasks(const Lab& lab, const std::vector<RunTask>& tasks, const RunOptions& options,
+                                int lanes, int& lanesUsed) {
+  std::vector<RunRecord> records(tasks.size());
+  lanes = std::max(1, std::min<int>(lanes, static_cast<int>(tasks.size())));
+  lanesUsed = 1;
+  if (lanes == 1) {
+    for (std::size_t i = 0; i < tasks.size(); ++i)
+      records[i] = runExperiment(lab, *tasks[i].key, *tasks[i].solution, options);
+    return records;
+  }
+
+  using Counter = std::atomic<std::size_t>;
+  static_assert(Counter::is_always_lock_free, "the task counter is shared between processes");
+  void* shared = ::mmap(nullptr, sizeof(Counter), PROT_READ | PROT_WRITE, MAP_SHARED | MAP_ANONYMOUS, -1, 0);
+  if (shared == MAP_FAILED) {  // no shared counter: one lane still grades correctly
+    for (std::size_t i = 0; i < tasks.size(); ++i)
+      records[i] = runExperiment(lab, *tasks[i].key, *tasks[i].solution, options);
+    return records;
+  }
+  Counter* next = new (shared) Counter(0);
+
+  struct Helper {
+    pid_t pid;
+    int fd;
+  };
+  std::vector<Helper> helpers;
+  const pid_t parent = ::getpid();
+  for (int h = 1; h < lanes; ++h) {
+    int fds[2];
+    if (::pipe2(fds, O_CLOEXEC) != 0) break;  // fewer lanes, same results
+    std::cout.flush();
+    std::cerr.flush();
+    std::fflush(nullptr);
+    const pid_t pid = ::fork();
+    if (pid < 0) {
+      ::close(fds[0]);
+      ::close(fds[1]);
+      break;
+    }
+    if (pid == 0) {
+      // A helper lane: runs tasks until none are left, then sends {"task": record} back.
+      ::close(fds[0]);
+      for (const Helper& o : helpers) ::close(o.fd);
+      ::prctl(PR_SET_PDEATHSIG, SIGKILL);  // the grader died: so does its helper (and its worker)
+      if (::getppid() != parent) std::_Exit(1);
+      Json done = Json::object();
+      for (std::size_t i; (i = next->fetch_add(1)) < tasks.size();)
+        done[std::to_string(i)] = runExperiment(lab, *tasks[i].key, *tasks[i].solution, options).toJson();
+      writeAll(fds[1], dumpJson(done));
+      std::_Exit(0);
+    }
+    ::close(fds[1]);
+    helpers.push_back(Helper{pid, fds[0]});
+  }
+  lanesUsed = 1 + static_cast<int>(helpers.size());
+
+  std::vector<bool> mine(tasks.size(), false);
+  for (std::size_t i; (i = next->fetch_add(1)) < tasks.size();) {
+    records[i] = runExperiment(lab, *tasks[i].key, *tasks[i].solution, options);
+    mine[i] = true;
+  }
+
+  // Our lane is done: every student run has been forked. Collect the helpers' records.
+  std::vector<bool> got = mine;
+  for (const Helper& h : helpers) {
+    std::string data;
+    char buf[65536];
+    for (;;) {
+      const ssize_t n = ::read(h.fd, buf, sizeof buf);
+      if (n > 0) {
+        data.append(buf, static_cast<std::size_t>(n));
+      } else if (n < 0 && errno == EINTR) {
+        continue;
+      } else {
+        break;
+      }
+    }
+    ::close(h.fd);
+    int status = 0;
+    while (::waitpid(h.pid, &status, 0) < 0 && errno == EINTR) {
+    }
+    const Json j = Json::parse(data, nullptr, false);
+    if (!j.is_object()) continue;
+    for (auto it = j.begin(); it != j.end(); ++it) {
+      const std::size_t i = std::stoul(it.key());
+      if (i < tasks.size() && !got[i]) {
+        records[i] = RunRecord::fromJson(it.value());
+        got[i] = true;
+      }
+    }
+  }
+  next->~Counter();
+  ::munmap(shared, sizeof(Counter));
+  for (std::size_t i = 0; i < tasks.size(); ++i)
+    if (!got[i]) records[i] = laneDied(tasks[i], "stopped without an answer");
+  return records;
+}
+
+}  // namespace
 
 GradeReport ungradedReport(const Lab& lab, const std::string& submission, const std::string& reason) {
   GradeReport r;
@@ -162,6 +339,11 @@ GradeReport ungradedReport(const Lab& lab, const std::string& submission, const 
 
 GradeReport gradeSubmission(const Lab& lab, const Solution& solution, const ReferenceProvider& references,
                             const std::string& outputDirectory) {
+  return gradeSubmission(lab, solution, references, outputDirectory, 0);
+}
+
+GradeReport gradeSubmission(const Lab& lab, const Solution& solution, const ReferenceProvider& references,
+                            const std::string& outputDirectory, int jobs) {
   const auto start = std::chrono::steady_clock::now();
   std::vector<RunKey> studentKeys, referenceKeys;
   for (const Check& c : lab.checks) {
@@ -172,15 +354,46 @@ GradeReport gradeSubmission(const Lab& lab, const Solution& solution, const Refe
   RunOptions o;
   o.grading = true;
   o.outputDirectory = outputDirectory;
-  // The student's runs first: their workers are forked before any reference outcome exists.
-  const auto runs = runAll(lab, studentKeys, solution, o);
-  const auto refs = references(referenceKeys);
+
+  // Each distinct run once: the student's first, then the reference's that checks read, when
+  // this process computes them (computeReferences with a reference solution that exists).
+  auto distinct = [](const std::vector<RunKey>& keys) {
+    std::vector<const RunKey*> out;
+    std::set<std::string> seen;
+    for (const RunKey& k : keys)
+      if (seen.insert(k.key()).second) out.push_back(&k);
+    return out;
+  };
+  const std::vector<const RunKey*> studentRuns = distinct(studentKeys), referenceRuns = distinct(referenceKeys);
+  const ComputedReferences* computed = references.target<ComputedReferences>();
+  Solution referenceSolution;
+  std::string missing;
+  const bool runReferencesHere = computed && computed->lab == &lab && !referenceRuns.empty() &&
+                                 computed->solution(referenceSolution, missing);
+  std::vector<RunTask> tasks;
+  for (const RunKey* k : studentRuns) tasks.push_back(RunTask{k, &solution});
+  if (runReferencesHere)
+    for (const RunKey* k : referenceRuns) tasks.push_back(RunTask{k, &referenceSolution});
+  int lanes = 1;
+  const std::vector<RunRecord> records = runTasks(lab, tasks, o, jobs > 0 ? jobs : defaultGradingJobs(), lanes);
+
+  std::map<std::string, RunRecord> runs, refs;
+  for (std::size_t i = 0; i < studentRuns.size(); ++i) runs[studentRuns[i]->key()] = records[i];
+  if (runReferencesHere) {
+    for (std::size_t i = 0; i < referenceRuns.size(); ++i)
+      refs[referenceRuns[i]->key()] = records[studentRuns.size() + i];
+  } else {
+    // A batch's cache, or the lab's reason why there is no reference: asked only now, after
+    // every student run is done.
+    refs = references(referenceKeys);
+  }
 
   GradeReport r;
   r.labId = lab.id;
   r.title = lab.title;
   r.submission = solution.display;
   r.graded = true;
+  r.lanes = lanes;
   std::map<int, int> perExperiment;
   std::vector<std::string> problems;
   for (std::size_t i = 0; i < lab.checks.size(); ++i) {
@@ -411,19 +624,6 @@ std::vector<Entry> listSubmissions(const std::string& folder) {
   return out;
 }
 
-bool writeAll(int fd, const std::string& s) {
-  std::size_t done = 0;
-  while (done < s.size()) {
-    ssize_t n = ::write(fd, s.data() + done, s.size() - done);
-    if (n < 0) {
-      if (errno == EINTR) continue;
-      return false;
-    }
-    done += static_cast<std::size_t>(n);
-  }
-  return true;
-}
-
 }  // namespace
 
 std::string gradebookCsv(const Lab& lab, const std::vector<BatchRow>& rows) {
@@ -555,7 +755,7 @@ std::vector<BatchRow> gradeBatch(const Lab& lab, const std::string& folder, cons
         std::string file = findSolutionFile(lab, entries[i].path);
         Solution s{file, fs::path(file).filename().string(), false};
         const std::string out = options.outputDirectory.empty() ? "" : options.outputDirectory + "/graded/" + entries[i].student;
-        report = gradeSubmission(lab, s, fromFile, out);
+        report = gradeSubmission(lab, s, fromFile, out, 1);
         report.submission = displayPath(file);
       } catch (const std::exception& e) {
         report = ungradedReport(lab, displayPath(entries[i].path), e.what());

@@ -29,6 +29,8 @@ struct GradeReport {
   std::vector<CheckReport> checks;
   double score = 0, maxScore = 0;
   double executionSeconds = 0;
+  int lanes = 1;                         // processes that did the runs at once (gradeSubmission's jobs,
+                                         // at most the number of runs); not in any report
 
   bool fullMarks() const;
   Json toJson() const;                   // internal transport (batch workers)
@@ -45,11 +47,23 @@ std::string findSolutionFile(const Lab& lab, const std::string& submission);
 using ReferenceProvider = std::function<std::map<std::string, RunRecord>(const std::vector<RunKey>&)>;
 
 /// Grades `solution` on every check of `lab`. Never throws for anything the solution does.
+/// Each distinct run is done once, in its own worker, `jobs` runs at a time (0: one per core,
+/// defaultGradingJobs()). With `references` from computeReferences(lab, ...), the reference
+/// runs the checks read are done on the same `jobs` lanes as the student's, after them in
+/// order; otherwise `references` is asked once the student's runs are done. The report is the
+/// same for every `jobs` apart from timings.
+GradeReport gradeSubmission(const Lab& lab, const Solution& solution, const ReferenceProvider& references,
+                            const std::string& outputDirectory, int jobs);
+/// The same with jobs = 0 (one run per core).
 GradeReport gradeSubmission(const Lab& lab, const Solution& solution, const ReferenceProvider& references,
                             const std::string& outputDirectory);
 
 /// The reference provider that runs the lab's reference solution (in workers).
 ReferenceProvider computeReferences(const Lab& lab, const std::string& outputDirectory);
+
+/// Runs at a time when grading one submission and no --jobs is given: the cores this process
+/// may run on (sched_getaffinity), at least 1.
+int defaultGradingJobs();
 
 /// A report for a submission that could not be graded: every check 0 with the reason.
 GradeReport ungradedReport(const Lab& lab, const std::string& submission, const std::string& reason);

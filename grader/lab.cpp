@@ -264,7 +264,9 @@ struct Reader {
   }
 
   // Pushes a function field as a registry reference.
-  int function(int idx, const char* key, const std::string& where, int* nparams = nullptr,
+  // `parameters` (optional): the names of the function's declared parameters, in order;
+  // `vararg`: whether it also takes `...`.
+  int function(int idx, const char* key, const std::string& where, std::vector<std::string>* parameters = nullptr,
                bool* vararg = nullptr) const {
     int t = field(idx, key);
     if (t != LUA_TFUNCTION) {
@@ -272,11 +274,16 @@ struct Reader {
       lua_pop(L, 1);
       fail(where + "." + key, "expected a function, got " + got);
     }
-    if (nparams) {
+    if (parameters) {
       lua_Debug ar;
       lua_pushvalue(L, -1);
       lua_getinfo(L, ">u", &ar);
-      *nparams = ar.nparams;
+      parameters->clear();
+      for (int i = 1; i <= ar.nparams; ++i) {
+        // With a NULL lua_Debug, lua_getlocal names the parameters of the function on top.
+        const char* name = lua_getlocal(L, nullptr, i);
+        parameters->push_back(name ? name : "");
+      }
       if (vararg) *vararg = ar.isvararg;
     }
     return luaL_ref(L, LUA_REGISTRYINDEX);
@@ -356,6 +363,13 @@ const char* visibilityName(Visibility v) {
     case Visibility::AfterPublished: return "after_published";
   }
   return "visible";
+}
+
+bool checkUsesReference(const std::vector<std::string>& parameters, bool vararg) {
+  if (vararg) return true;  // `...` may read anything
+  if (parameters.size() < 2) return false;
+  // Lua's (and LuaLS's) convention for a parameter that is not read: `_`, or a leading `_`.
+  return parameters[1].empty() || parameters[1][0] != '_';
 }
 
 std::string displayPath(const std::string& path) {
@@ -640,10 +654,10 @@ std::unique_ptr<Lab> Lab::load(const std::string& path, const std::vector<std::s
         r.fail(where + ".params." + it.key(), "not a param of experiment '" + c.experiment +
                                                   "' (its params: " + (names.empty() ? "none" : joinList(names)) + ")");
       }
-    int nparams = 0;
+    std::vector<std::string> parameters;
     bool vararg = false;
-    c.checkRef = r.function(-1, "check", where, &nparams, &vararg);
-    c.usesReference = nparams >= 2 || vararg;
+    c.checkRef = r.function(-1, "check", where, &parameters, &vararg);
+    c.usesReference = checkUsesReference(parameters, vararg);
     lua_pushvalue(L, -1);
     c.tableRef = luaL_ref(L, LUA_REGISTRYINDEX);
     lab->checks.push_back(c);

@@ -47,7 +47,7 @@ struct Check {
   double tolerance = 0;
   bool hasTolerance = false;
   Json params = Json::object();  // the check's own params (merged over the experiment's)
-  bool usesReference = false;    // the check function declares >= 2 parameters
+  bool usesReference = false;    // the check function reads a second parameter (checkUsesReference)
   int checkRef = LUA_NOREF;      // the check function
   int tableRef = LUA_NOREF;      // the check's table (passed as `c`)
 };
@@ -108,6 +108,12 @@ int labMessageHandler(lua_State* L);
 /// Runs the function at the top (with nargs below it... standard pcall layout) under the lab
 /// message handler; on error, returns false with the message (traceback included) in `error`.
 bool protectedCall(lua_State* L, int nargs, int nresults, std::string& error);
+
+/// Whether a check function with these parameter names (and `...` or not) reads the reference
+/// solution's outcome, so that its run must be computed: a second parameter is declared and is
+/// not named `_` or `_something` (Lua's convention for an unused parameter), or `...` is.
+/// `function(out, _, c)` and `function(out)` cost one run; `function(out, ref, c)` two.
+bool checkUsesReference(const std::vector<std::string>& parameters, bool vararg);
 
 /// `path` as the user typed it, relative to the current directory when inside it.
 std::string displayPath(const std::string& path);

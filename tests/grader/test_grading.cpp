@@ -14,10 +14,16 @@ using Catch::Matchers::Contains;
 
 namespace {
 
-GradeReport grade(const Lab& lab, const std::string& file) {
+GradeReport grade(const Lab& lab, const std::string& file, int jobs = 0) {
   Solution s{file, std::filesystem::path(file).filename().string(), false};
   TempDir out;
-  return gradeSubmission(lab, s, computeReferences(lab, out.path.string()), out.path.string());
+  return gradeSubmission(lab, s, computeReferences(lab, out.path.string()), out.path.string(), jobs);
+}
+
+// Reports with their timings taken out: results.json's execution_time, JUnit's time attributes.
+std::string withoutTimings(const std::string& text) {
+  std::string s = std::regex_replace(text, std::regex("\"execution_time\": [0-9.e+-]+"), "\"execution_time\": T");
+  return std::regex_replace(s, std::regex("time=\"[0-9.]+\""), "time=\"T\"");
 }
 
 const CheckReport& check(const GradeReport& r, const std::string& name) {
@@ -145,4 +151,43 @@ TEST_CASE("a submission folder: its only .lua file, or the one named after the l
   osclab::test::writeText(dir / "mini_lab.lua", "return {}");
   CHECK(findSolutionFile(*lab, dir.path.string()) == dir / "mini_lab.lua");
   CHECK_THROWS_WITH(findSolutionFile(*lab, dir / "absent"), Contains("no such file or folder"));
+}
+
+TEST_CASE("only the reference runs that checks read are asked for", "[grading][references]") {
+  auto lab = Lab::load(fixture("mini_lab.lua"));
+  std::vector<std::string> asked;
+  ReferenceProvider recording = [&](const std::vector<RunKey>& keys) {
+    for (const RunKey& k : keys) asked.push_back(k.name);
+    return computeReferences(*lab, "")(keys);
+  };
+  Solution s{fixture("mini_solution.lua"), "mini_solution.lua", false};
+  GradeReport r = gradeSubmission(*lab, s, recording, "", 1);
+  CHECK(r.fullMarks());
+  // "adds" takes (out, _, c) and the other arith checks (out): no reference run of arith. The
+  // vector checks read ref; "settles" declares ref without reading it, which still costs the run.
+  CHECK(asked == std::vector<std::string>{"vector", "vector_variant1", "control"});
+}
+
+TEST_CASE("grading with one job or several gives the same report apart from timings", "[grading][jobs][determinism]") {
+  auto lab = Lab::load(fixture("mini_lab.lua"));
+  for (const char* file : {"mini_solution.lua", "subs/slow_pd.lua", "subs/missing_scale.lua", "subs/crashes.lua",
+                           "subs/runtime_error.lua", "subs/wrong_type.lua", "subs/syntax_error.lua"}) {
+    INFO(file);
+    const GradeReport one = grade(*lab, fixture(file), 1);
+    CHECK(one.lanes == 1);
+    for (int jobs : {2, 3}) {
+      INFO("jobs " << jobs);
+      const GradeReport more = grade(*lab, fixture(file), jobs);
+      CHECK(more.lanes == jobs);  // the mini lab has more runs than that: every lane is started
+      CHECK(withoutTimings(resultsJson(more)) == withoutTimings(resultsJson(one)));
+      CHECK(withoutTimings(junitXml(more)) == withoutTimings(junitXml(one)));
+      CHECK(textReport(more, false) == textReport(one, false));
+      CHECK(more.score == one.score);
+    }
+  }
+  // The default: one lane per core, never more lanes than runs.
+  CHECK(defaultGradingJobs() >= 1);
+  const GradeReport automatic = grade(*lab, fixture("mini_solution.lua"));
+  CHECK(automatic.lanes == std::min(defaultGradingJobs(), 8));  // mini lab: 5 student + 3 reference runs
+  CHECK(automatic.fullMarks());
 }

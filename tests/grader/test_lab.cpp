@@ -37,12 +37,24 @@ TEST_CASE("the fixture lab's declarations are read as written", "[lab]") {
   CHECK(lab->totalPoints() == 10);
   CHECK(lab->checks[2].visibility == Visibility::Hidden);
   CHECK(lab->checks[4].visibility == Visibility::AfterDueDate);
-  // Only the functions that declare two parameters need the reference's run.
-  CHECK_FALSE(lab->checks[1].usesReference);
-  CHECK(lab->checks[3].usesReference);
+  // Only the functions that declare a second parameter not named `_` need the reference's run.
+  CHECK_FALSE(lab->checks[0].usesReference);  // function(out, _, c)
+  CHECK_FALSE(lab->checks[1].usesReference);  // function(out)
+  CHECK(lab->checks[3].usesReference);        // function(out, ref, c)
   CHECK(lab->limits.callSeconds == 1);
   // Paths are resolved against the lab's folder.
   CHECK(lab->solution == fixture("mini_solution.lua"));
+}
+
+TEST_CASE("a check reads the reference when it names a second parameter, or takes ...", "[lab]") {
+  CHECK(checkUsesReference({"out", "ref", "c"}, false));
+  CHECK(checkUsesReference({"out", "ref"}, false));
+  CHECK(checkUsesReference({"out"}, true));
+  CHECK(checkUsesReference({"out", "_", "c"}, true));
+  CHECK_FALSE(checkUsesReference({"out", "_", "c"}, false));
+  CHECK_FALSE(checkUsesReference({"out", "_ref", "c"}, false));
+  CHECK_FALSE(checkUsesReference({"out"}, false));
+  CHECK_FALSE(checkUsesReference({}, false));
 }
 
 TEST_CASE("checks with the same merged params share a run, others get their own", "[lab]") {
