@@ -87,8 +87,10 @@ double stateError(const SimulationResult& r, const SimulationResult& ref) {
   return std::max((r.finalQ - ref.finalQ).cwiseAbs().maxCoeff(), (r.finalQd - ref.finalQd).cwiseAbs().maxCoeff());
 }
 
-const char* integratorName(IntegratorKind k) {
+const char* displayName(IntegratorKind k) {
   switch (k) {
+    case IntegratorKind::RungeKutta4: return "RK4 (fixed step)";
+    case IntegratorKind::RungeKuttaNystrom4: return "RK Nystrom 4 (fixed)";
     case IntegratorKind::RungeKuttaMerson: return "RK Merson";
     case IntegratorKind::RungeKuttaFeldberg: return "RK Feldberg";
     case IntegratorKind::RungeKutta3: return "RK3";
@@ -166,15 +168,27 @@ void runScenario(const Scenario& s, double duration, bool sweep) {
       so.accuracy = acc;
       so.record = false;
       const Timed r = timed(s, *ct, so, 2);
-      std::printf("%-24s %10.0e %12.2f %14.3g\n", integratorName(k), acc, r.cpu / steps * 1e6,
+      std::printf("%-24s %10.0e %12.2f %14.3g\n", displayName(k), acc, r.cpu / steps * 1e6,
                   stateError(r.result, reference));
     }
+  }
+  for (IntegratorKind k : {IntegratorKind::RungeKutta4, IntegratorKind::RungeKuttaNystrom4})
+  for (double step : {1e-3, 5e-4, 2.5e-4}) {
+    SimulationOptions so = o;
+    so.integrator = k;
+    so.maxStepSize = step;
+    so.record = false;
+    const Timed r = timed(s, *ct, so, 2);
+    char label[32];
+    std::snprintf(label, sizeof label, "dt %g ms", step * 1e3);
+    std::printf("%-24s %10s %12.2f %14.3g\n", displayName(so.integrator), label, r.cpu / steps * 1e6,
+                stateError(r.result, reference));
   }
   SimulationOptions eo = o;
   eo.integrator = IntegratorKind::ExplicitEuler;
   eo.record = false;
   const Timed r = timed(s, *ct, eo, 2);
-  std::printf("%-24s %10s %12.2f %14.3g\n", integratorName(eo.integrator), "-", r.cpu / steps * 1e6,
+  std::printf("%-24s %10s %12.2f %14.3g\n", displayName(eo.integrator), "-", r.cpu / steps * 1e6,
               stateError(r.result, reference));
 }
 

@@ -39,12 +39,17 @@ local function computed_torque(ctx)
 end
 local builtin = osclab.computed_torque{ kp = 100, kv = 20 }
 local runs = {}
-runs.lua = function()
-  return osclab.simulate{ plant = arm, q0 = {0.2, 0.4}, duration = D, trajectory = path,
+runs.lua = function(integrator)
+  return osclab.simulate{ plant = arm, q0 = {0.2, 0.4}, duration = D, trajectory = path, integrator = integrator,
                           controller = computed_torque, gains = { kp = 100, kv = 20 } }
 end
-runs.cpp = function()
+runs.cpp = function(integrator)
+  return osclab.simulate{ plant = arm, q0 = {0.2, 0.4}, duration = D, trajectory = path, integrator = integrator,
+                          controller = builtin }
+end
+runs.reference = function()
   return osclab.simulate{ plant = arm, q0 = {0.2, 0.4}, duration = D, trajectory = path,
+                          integrator = "runge_kutta_feldberg", accuracy = 1e-12, max_step = 1e-4,
                           controller = builtin }
 end
 return runs
@@ -58,12 +63,13 @@ struct Run {
 };
 
 // Calls runs[name]() `repeats` times; keeps the best by process CPU time and the final state.
-Run timedRun(lua_State* L, int runsIdx, const char* name, int repeats) {
+Run timedRun(lua_State* L, int runsIdx, const char* name, const char* integrator, int repeats) {
   Run best;
   for (int i = 0; i < repeats; ++i) {
     lua_getfield(L, runsIdx, name);
+    lua_pushstring(L, integrator);
     const double c0 = clockSeconds(CLOCK_PROCESS_CPUTIME_ID), w0 = clockSeconds(CLOCK_MONOTONIC);
-    if (lua_pcall(L, 0, 1, 0) != LUA_OK) {
+    if (lua_pcall(L, 1, 1, 0) != LUA_OK) {
       std::fprintf(stderr, "osclab_bench_lua: %s\n", lua_tostring(L, -1));
       std::exit(1);
     }
@@ -109,23 +115,34 @@ int main(int argc, char** argv) {
     return 1;
   }
   const int runsIdx = lua_gettop(L);
-  const Run cpp = timedRun(L, runsIdx, "cpp", 3);
-  const Run lua = timedRun(L, runsIdx, "lua", 3);
-
+  const Run reference = timedRun(L, runsIdx, "reference", "", 1);
+  auto error = [&](const Run& r) {
+    double e = 0;
+    for (int j = 0; j < 2; ++j) e = std::max({e, std::fabs(r.q[j] - reference.q[j]), std::fabs(r.qd[j] - reference.qd[j])});
+    return e;
+  };
   std::printf("osclab_bench_lua: best of 3 runs by process CPU time; wall time beside it\n");
   std::printf("\n== two-link arm, %g s at 1 kHz, computed torque (Kp 100, Kv 20), recording on, via osclab.simulate ==\n",
               duration);
-  std::printf("%-36s %10s %10s %10s %9s  %s\n", "controller", "us/step", "wall us", "sim s/s", "samples", "label");
-  auto row = [&](const char* what, const Run& r) {
-    std::printf("%-36s %10.2f %10.2f %10.1f %9d  %s\n", what, r.cpu / steps * 1e6, r.wall / steps * 1e6,
-                duration / r.cpu, r.samples, r.label.c_str());
-  };
-  row("built-in C++ osclab.computed_torque", cpp);
-  row("Lua function(ctx) computed torque", lua);
-  double diff = 0;
-  for (int j = 0; j < 2; ++j) diff = std::max({diff, std::fabs(lua.q[j] - cpp.q[j]), std::fabs(lua.qd[j] - cpp.qd[j])});
-  std::printf("Lua controller adds %.0f%% to the C++ run (CPU time); final-state difference max|q, qd| = %.3g\n",
-              100 * (lua.cpu / cpp.cpu - 1), diff);
+  std::printf("reference: runge_kutta_feldberg, accuracy 1e-12, max_step 1e-4, C++ controller\n");
+  for (const char* integrator : {"runge_kutta_merson", "runge_kutta4", "runge_kutta_nystrom4"}) {
+    const Run cpp = timedRun(L, runsIdx, "cpp", integrator, 3);
+    const Run lua = timedRun(L, runsIdx, "lua", integrator, 3);
+    std::printf("\nintegrator = \"%s\"\n", integrator);
+    std::printf("%-36s %10s %10s %10s %9s %11s  %s\n", "controller", "us/step", "wall us", "sim s/s", "samples",
+                "final err", "label");
+    auto row = [&](const char* what, const Run& r) {
+      std::printf("%-36s %10.2f %10.2f %10.1f %9d %11.3g  %s\n", what, r.cpu / steps * 1e6, r.wall / steps * 1e6,
+                  duration / r.cpu, r.samples, error(r), r.label.c_str());
+    };
+    row("built-in C++ osclab.computed_torque", cpp);
+    row("Lua function(ctx) computed torque", lua);
+    double diff = 0;
+    for (int j = 0; j < 2; ++j)
+      diff = std::max({diff, std::fabs(lua.q[j] - cpp.q[j]), std::fabs(lua.qd[j] - cpp.qd[j])});
+    std::printf("Lua controller adds %.0f%% to the C++ run (CPU time); final-state difference max|q, qd| = %.3g\n",
+                100 * (lua.cpu / cpp.cpu - 1), diff);
+  }
   lua_close(L);
   return 0;
 }

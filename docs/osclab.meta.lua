@@ -373,8 +373,9 @@ function Context:report(kind, detail) end
 ---@field qd0? osclab.VecLike
 ---@field duration? number       [s] (5)
 ---@field rate? number           [Hz] (1000)
----@field integrator? "runge_kutta_merson"|"runge_kutta_feldberg"|"runge_kutta3"|"semi_explicit_euler2"|"explicit_euler"
+---@field integrator? "runge_kutta_merson"|"runge_kutta4"|"runge_kutta_nystrom4"|"runge_kutta_feldberg"|"runge_kutta3"|"semi_explicit_euler2"|"explicit_euler"
 ---@field accuracy? number       (1e-8)
+---@field max_step? number       [s] cap on the internal step
 ---@field torque_limit? osclab.Gain
 ---@field noise? {q_std?: number, qd_std?: number, seed?: integer}
 ---@field delay? boolean
@@ -411,6 +412,7 @@ function Context:report(kind, detail) end
 ---@field final_q osclab.Vec
 ---@field final_qd osclab.Vec
 ---@field wall_seconds number
+---@field integrator string      the integrator that ran
 ---@field events osclab.Event[]
 ---@field metrics osclab.Metrics
 ---@field channels string[]

@@ -35,32 +35,243 @@ void requireVector(const Vec& v, int n, const char* option) {
   if (!v.allFinite()) throw std::invalid_argument(cat("simulate: option '", option, "' must be finite"));
 }
 
-std::unique_ptr<SimTK::Integrator> makeIntegrator(const SimbodySystem& sys, IntegratorKind kind,
-                                                  double accuracy, double h, double maxStep) {
-  std::unique_ptr<SimTK::Integrator> integ;
-  switch (kind) {
-    case IntegratorKind::RungeKuttaMerson: integ = std::make_unique<SimTK::RungeKuttaMersonIntegrator>(sys.system); break;
-    case IntegratorKind::RungeKuttaFeldberg: integ = std::make_unique<SimTK::RungeKuttaFeldbergIntegrator>(sys.system); break;
-    case IntegratorKind::RungeKutta3: integ = std::make_unique<SimTK::RungeKutta3Integrator>(sys.system); break;
-    case IntegratorKind::SemiExplicitEuler2: integ = std::make_unique<SimTK::SemiExplicitEuler2Integrator>(sys.system); break;
-    case IntegratorKind::ExplicitEuler: {
-      // Pitfall 7: the Euler integrator is error-controlled unless given a fixed step.
-      auto euler = std::make_unique<SimTK::ExplicitEulerIntegrator>(sys.system, h);
-      euler->setFixedStepSize(h);
-      integ = std::move(euler);
-      break;
+/// Advances the plant over one control period [t_k, t_k+1]. The held inputs (joint torques, the
+/// disturbance) live in the state's discrete variables: write them into inputs(), then advance().
+/// The fixed-step methods' step when no maxStepSize is given: the control period, but at most
+/// 1 ms (slow control rates are substepped, so the accuracy does not depend on the rate).
+constexpr double kFixedMaxStep = 1e-3;
+
+class PlantStepper {
+ public:
+  virtual ~PlantStepper() = default;
+  /// The plant at the current sample, realized to Velocity.
+  virtual const SimTK::State& state() const = 0;
+  /// The state whose discrete variables hold the inputs for the next period.
+  virtual SimTK::State& inputs() = 0;
+  /// Integrates to tNext; an empty string on success, otherwise why the run cannot go on.
+  virtual std::string advance(double t, double tNext) = 0;
+};
+
+/// One of Simbody's error-controlled integrators, restarted at every sample (the held torque is
+/// a discontinuity in the right-hand side, so the integrator must not step across it).
+class SimbodyIntegratorStepper final : public PlantStepper {
+ public:
+  SimbodyIntegratorStepper(const SimbodySystem& sys, const SimTK::State& initial, IntegratorKind kind,
+                           double accuracy, double h, double maxStep) {
+    switch (kind) {
+      case IntegratorKind::RungeKuttaMerson: integ_ = std::make_unique<SimTK::RungeKuttaMersonIntegrator>(sys.system); break;
+      case IntegratorKind::RungeKuttaFeldberg: integ_ = std::make_unique<SimTK::RungeKuttaFeldbergIntegrator>(sys.system); break;
+      case IntegratorKind::RungeKutta3: integ_ = std::make_unique<SimTK::RungeKutta3Integrator>(sys.system); break;
+      case IntegratorKind::SemiExplicitEuler2: integ_ = std::make_unique<SimTK::SemiExplicitEuler2Integrator>(sys.system); break;
+      case IntegratorKind::ExplicitEuler: {
+        // Pitfall 7: the Euler integrator is error-controlled unless given a fixed step.
+        auto euler = std::make_unique<SimTK::ExplicitEulerIntegrator>(sys.system, h);
+        euler->setFixedStepSize(h);
+        integ_ = std::move(euler);
+        break;
+      }
+      case IntegratorKind::RungeKutta4:
+      case IntegratorKind::RungeKuttaNystrom4: break;
     }
+    OSCLAB_DEMAND(integ_);
+    if (kind != IntegratorKind::ExplicitEuler) {
+      integ_->setAccuracy(accuracy);
+      if (maxStep > 0 && maxStep < h) integ_->setMaximumStepSize(maxStep);
+    }
+    // A run that needs this many internal steps for one control period has blown up or is
+    // hopelessly stiff: end it as diverged rather than hang.
+    integ_->setInternalStepLimit(kInternalStepLimit);
+    integ_->initialize(initial);
   }
-  OSCLAB_DEMAND(integ);
-  if (kind != IntegratorKind::ExplicitEuler) {
-    integ->setAccuracy(accuracy);
-    if (maxStep > 0 && maxStep < h) integ->setMaximumStepSize(maxStep);
+
+  const SimTK::State& state() const override { return integ_->getState(); }
+  SimTK::State& inputs() override { return integ_->updAdvancedState(); }
+
+  std::string advance(double t, double tNext) override {
+    integ_->reinitialize(SimTK::Stage::Dynamics, false);
+    try {
+      // After reinitialize() the first stepTo() only reports StartOfContinuousInterval.
+      auto status = integ_->stepTo(tNext, tNext);
+      if (status == SimTK::Integrator::StartOfContinuousInterval) status = integ_->stepTo(tNext, tNext);
+      if (status == SimTK::Integrator::ReachedStepLimit)
+        return cat("the integrator needed more than ", kInternalStepLimit, " steps between ", atTime(t),
+                   " and t = ", num(tNext), " s (the state is blowing up or the system is too stiff)");
+      if (std::abs(integ_->getTime() - tNext) > 1e-9 * (tNext - t))
+        return cat("the integrator stopped at t = ", num(integ_->getTime()), " s before reaching t = ", num(tNext),
+                   " s (", SimTK::Integrator::getSuccessfulStepStatusString(status), ")");
+    } catch (const std::exception& e) {
+      return cat("the integrator failed after ", atTime(t), ": ", e.what());
+    }
+    return {};
   }
-  // A run that needs this many internal steps for one control period has blown up or is
-  // hopelessly stiff: end it as diverged rather than hang.
-  integ->setInternalStepLimit(20000);
-  return integ;
+
+ private:
+  static constexpr int kInternalStepLimit = 20000;
+  std::unique_ptr<SimTK::Integrator> integ_;
+};
+
+/// One step of the classical fourth-order Runge-Kutta method on Simbody's equations of motion,
+/// from the state s (time t0, realized to at least Velocity, inputs held) to t0 + dt:
+///   k1 = f(t0, y), k2 = f(t0 + dt/2, y + dt/2 k1), k3 = f(t0 + dt/2, y + dt/2 k2),
+///   k4 = f(t0 + dt, y + dt k3),  y(t0 + dt) = y + dt/6 (k1 + 2 k2 + 2 k3 + k4),
+/// where y = (q, u) and f = (qdot, udot) comes from realizing the plant to Acceleration (Simbody's
+/// forward dynamics with gravity, friction and the held forces). Over a control period the
+/// right-hand side is smooth (the inputs are held), so the error is O(dt^4) without paying for
+/// error control: four realizations per step, against RK Merson's five plus its restart. Explicit,
+/// so stable only for dt |lambda| below about 2.8.
+class RungeKutta4 {
+ public:
+  explicit RungeKutta4(const SimbodySystem& sys) : sys_(sys) {}
+
+  void step(SimTK::State& s, double t1, double dt) {
+    const double t0 = s.getTime();
+    q0_ = s.getQ();
+    u0_ = s.getU();
+    derivative(s, /*setState=*/false, t0, 0.0);  // k1: q and u are already realized
+    dq_ = kq_;
+    du_ = ku_;
+    derivative(s, true, t0 + 0.5 * dt, 0.5 * dt);
+    accumulate(2.0);
+    derivative(s, true, t0 + 0.5 * dt, 0.5 * dt);
+    accumulate(2.0);
+    derivative(s, true, t1, dt);
+    accumulate(1.0);
+    s.setTime(t1);
+    SimTK::Vector& q = s.updQ();
+    SimTK::Vector& u = s.updU();
+    for (int i = 0; i < q.size(); ++i) q[i] = q0_[i] + dt / 6 * dq_[i];
+    for (int i = 0; i < u.size(); ++i) u[i] = u0_[i] + dt / 6 * du_[i];
+    sys_.system.realize(s, SimTK::Stage::Velocity);
+  }
+
+ private:
+  /// (kq, ku) = f(time, y0 + a k) with k the previous stage's derivative (setState = false: f at s).
+  void derivative(SimTK::State& s, bool setState, double time, double a) {
+    if (setState) {
+      s.setTime(time);
+      SimTK::Vector& q = s.updQ();
+      SimTK::Vector& u = s.updU();
+      for (int i = 0; i < q.size(); ++i) q[i] = q0_[i] + a * kq_[i];
+      for (int i = 0; i < u.size(); ++i) u[i] = u0_[i] + a * ku_[i];
+    }
+    sys_.system.realize(s, SimTK::Stage::Acceleration);
+    kq_ = s.getQDot();
+    ku_ = s.getUDot();
+  }
+  /// The weighted sum of the stages: (dq, du) += w (kq, ku).
+  void accumulate(double w) {
+    for (int i = 0; i < dq_.size(); ++i) dq_[i] += w * kq_[i];
+    for (int i = 0; i < du_.size(); ++i) du_[i] += w * ku_[i];
+  }
+
+  const SimbodySystem& sys_;
+  SimTK::Vector q0_, u0_, dq_, du_, kq_, ku_;
+};
+
+/// The internal step of the fixed-step methods: the control period split into equal substeps
+/// of at most maxStep.
+int substepsOf(double period, double maxStep) {
+  return std::max(1, static_cast<int>(std::ceil(period / maxStep - 1e-9)));
 }
+
+/// One step of the Runge-Kutta-Nystrom method of order four for second-order equations
+/// qdd = f(t, q, qd) (Kreyszig's form; here qd = u, which holds for the arms' pins and sliders):
+///   k1 = dt/2 f(t0, q, u)                       K = dt/2 (u + k1/2)
+///   k2 = dt/2 f(t0 + dt/2, q + K, u + k1)
+///   k3 = dt/2 f(t0 + dt/2, q + K, u + k2)       L = dt (u + k3)
+///   k4 = dt/2 f(t0 + dt, q + L, u + 2 k3)
+///   q(t0 + dt) = q + dt (u + (k1 + k2 + k3) / 3),   u(t0 + dt) = u + (k1 + 2 k2 + 2 k3 + k4) / 3.
+/// Four evaluations of Simbody's forward dynamics like RK4, but k2 and k3 share their positions,
+/// so k3 re-realizes only Velocity onward: Simbody keeps the Position stage (kinematics, the
+/// articulated-body inertias are recomputed lazily only when q changes).
+class RungeKuttaNystrom4 {
+ public:
+  explicit RungeKuttaNystrom4(const SimbodySystem& sys) : sys_(sys) {}
+
+  void step(SimTK::State& s, double t1, double dt) {
+    const double t0 = s.getTime(), tm = t0 + 0.5 * dt;
+    const int n = s.getNU();
+    OSCLAB_DEMAND(s.getNQ() == n);  // qdot = u: pins and sliders only
+    q0_ = s.getQ();
+    u0_ = s.getU();
+    k1_ = udot(s);  // at the state already realized: only Dynamics and Acceleration are new
+    k1_ *= 0.5 * dt;
+    s.setTime(tm);
+    {
+      SimTK::Vector& q = s.updQ();
+      SimTK::Vector& u = s.updU();
+      for (int i = 0; i < n; ++i) {
+        q[i] = q0_[i] + 0.5 * dt * (u0_[i] + 0.5 * k1_[i]);  // q + K
+        u[i] = u0_[i] + k1_[i];
+      }
+    }
+    k2_ = udot(s);
+    k2_ *= 0.5 * dt;
+    {
+      SimTK::Vector& u = s.updU();  // same q: the Position stage stays valid
+      for (int i = 0; i < n; ++i) u[i] = u0_[i] + k2_[i];
+    }
+    k3_ = udot(s);
+    k3_ *= 0.5 * dt;
+    s.setTime(t1);
+    {
+      SimTK::Vector& q = s.updQ();
+      SimTK::Vector& u = s.updU();
+      for (int i = 0; i < n; ++i) {
+        q[i] = q0_[i] + dt * (u0_[i] + k3_[i]);  // q + L
+        u[i] = u0_[i] + 2 * k3_[i];
+      }
+    }
+    k4_ = udot(s);
+    k4_ *= 0.5 * dt;
+    SimTK::Vector& q = s.updQ();
+    SimTK::Vector& u = s.updU();
+    for (int i = 0; i < n; ++i) {
+      q[i] = q0_[i] + dt * (u0_[i] + (k1_[i] + k2_[i] + k3_[i]) / 3);
+      u[i] = u0_[i] + (k1_[i] + 2 * k2_[i] + 2 * k3_[i] + k4_[i]) / 3;
+    }
+    sys_.system.realize(s, SimTK::Stage::Velocity);
+  }
+
+ private:
+  const SimTK::Vector& udot(SimTK::State& s) {
+    sys_.system.realize(s, SimTK::Stage::Acceleration);
+    return s.getUDot();
+  }
+
+  const SimbodySystem& sys_;
+  SimTK::Vector q0_, u0_, k1_, k2_, k3_, k4_;
+};
+
+/// A fixed-step one-step method (RungeKutta4 or RungeKuttaNystrom4) over each control period.
+template <class Method>
+class FixedStepStepper final : public PlantStepper {
+ public:
+  FixedStepStepper(const SimbodySystem& sys, const SimTK::State& initial, double maxStep)
+      : sys_(sys), s_(initial), maxStep_(maxStep), method_(sys) {
+    sys_.system.realize(s_, SimTK::Stage::Velocity);
+  }
+
+  const SimTK::State& state() const override { return s_; }
+  SimTK::State& inputs() override { return s_; }
+
+  std::string advance(double t, double tNext) override {
+    const int substeps = substepsOf(tNext - t, maxStep_);
+    const double dt = (tNext - t) / substeps;
+    try {
+      for (int j = 0; j < substeps; ++j) method_.step(s_, j + 1 == substeps ? tNext : t + (j + 1) * dt, dt);
+    } catch (const std::exception& e) {
+      return cat("the integrator failed after ", atTime(t), ": ", e.what());
+    }
+    return {};
+  }
+
+ private:
+  const SimbodySystem& sys_;
+  SimTK::State s_;
+  double maxStep_;
+  Method method_;
+};
 
 /// The per-sample recording: channels appended in this order, rows written by pointer.
 struct Recorder {
@@ -79,6 +290,39 @@ void append(Channel& c, const Vec& v) { c.data.insert(c.data.end(), v.data(), v.
 void append(Channel& c, double v) { c.data.push_back(v); }
 
 }  // namespace
+
+namespace {
+constexpr std::pair<IntegratorKind, const char*> kIntegratorNames[] = {
+    {IntegratorKind::RungeKuttaMerson, "runge_kutta_merson"},
+    {IntegratorKind::RungeKutta4, "runge_kutta4"},
+    {IntegratorKind::RungeKuttaNystrom4, "runge_kutta_nystrom4"},
+    {IntegratorKind::RungeKuttaFeldberg, "runge_kutta_feldberg"},
+    {IntegratorKind::RungeKutta3, "runge_kutta3"},
+    {IntegratorKind::SemiExplicitEuler2, "semi_explicit_euler2"},
+    {IntegratorKind::ExplicitEuler, "explicit_euler"},
+};
+}  // namespace
+
+const char* integratorName(IntegratorKind kind) {
+  for (const auto& [k, name] : kIntegratorNames)
+    if (k == kind) return name;
+  OSCLAB_DEMAND(false);
+}
+
+std::optional<IntegratorKind> integratorFromName(const std::string& name) {
+  for (const auto& [k, n] : kIntegratorNames)
+    if (name == n) return k;
+  return std::nullopt;
+}
+
+const std::vector<std::string>& integratorNames() {
+  static const std::vector<std::string> names = [] {
+    std::vector<std::string> v;
+    for (const auto& entry : kIntegratorNames) v.push_back(entry.second);
+    return v;
+  }();
+  return names;
+}
 
 /// The loop (one Simbody System and one integrator for the whole run):
 ///   for k = 0..N:  t_k = k / rate
@@ -165,8 +409,16 @@ SimulationResult simulate(const SystemDescription& plant, Controller& controller
     state.updQ()[i] = q0[i];
     state.updU()[i] = qd0[i];
   }
-  auto integ = makeIntegrator(*sys, options.integrator, options.accuracy, h, options.maxStepSize);
-  integ->initialize(state);
+  const IntegratorKind kind = options.integrator;
+  std::unique_ptr<PlantStepper> stepper;
+  const double fixedStep = options.maxStepSize > 0 ? options.maxStepSize : kFixedMaxStep;
+  if (kind == IntegratorKind::RungeKutta4)
+    stepper = std::make_unique<FixedStepStepper<RungeKutta4>>(*sys, state, fixedStep);
+  else if (kind == IntegratorKind::RungeKuttaNystrom4)
+    stepper = std::make_unique<FixedStepStepper<RungeKuttaNystrom4>>(*sys, state, fixedStep);
+
+  else
+    stepper = std::make_unique<SimbodyIntegratorStepper>(*sys, state, kind, options.accuracy, h, options.maxStepSize);
 
   // ---- Recording ----
   SimulationResult result;
@@ -228,10 +480,10 @@ SimulationResult simulate(const SystemDescription& plant, Controller& controller
 
   auto taskError = [&](const Vec& xDesired) -> Vec {
     // x_d - x; for a Pose the orientation rows are orientationError(R_d, R).
-    Vec e = xDesired - detail::taskPosition(*sys, integ->getState());
+    Vec e = xDesired - detail::taskPosition(*sys, stepper->state());
     if (pose) {
       const Mat3 Rd = detail::rotationFromVector(xDesired.tail<3>());
-      e.tail<3>() = orientationError(Rd, detail::endEffectorOrientation(*sys, integ->getState()));
+      e.tail<3>() = orientationError(Rd, detail::endEffectorOrientation(*sys, stepper->state()));
     }
     return e;
   };
@@ -239,7 +491,7 @@ SimulationResult simulate(const SystemDescription& plant, Controller& controller
   long k = 0;
   for (;; ++k) {
     const double t = static_cast<double>(k) / rate;  // sample times k / rate do not drift
-    const SimTK::State& s = integ->getState();
+    const SimTK::State& s = stepper->state();
     OSCLAB_DEMAND(s.getSystemStage() >= SimTK::Stage::Velocity);
     for (int i = 0; i < n; ++i) {
       q[i] = s.getQ()[i];
@@ -349,30 +601,16 @@ SimulationResult simulate(const SystemDescription& plant, Controller& controller
     if (last) break;
 
     // Hold the torque (and the disturbance) over [t_k, t_k+1).
-    SimTK::State& adv = integ->updAdvancedState();
+    SimTK::State& in = stepper->inputs();
     for (int i = 0; i < n; ++i) heldTorque[i] = tauApplied[i];
-    sys->held.setAllMobilityForces(adv, heldTorque);
-    sys->held.clearAllBodyForces(adv);
+    sys->held.setAllMobilityForces(in, heldTorque);
+    sys->held.clearAllBodyForces(in);
     for (const Disturbance& d : options.disturbances)
       if (d.start <= t && t < d.end)
-        sys->held.addForceToBodyPoint(adv, sys->lastBody(), sys->endEffector, detail::toSimTK(d.force));
-    integ->reinitialize(SimTK::Stage::Dynamics, false);
+        sys->held.addForceToBodyPoint(in, sys->lastBody(), sys->endEffector, detail::toSimTK(d.force));
 
     const double tNext = static_cast<double>(k + 1) / rate;
-    std::string failure;
-    try {
-      // After reinitialize() the first stepTo() only reports StartOfContinuousInterval.
-      auto status = integ->stepTo(tNext, tNext);
-      if (status == SimTK::Integrator::StartOfContinuousInterval) status = integ->stepTo(tNext, tNext);
-      if (status == SimTK::Integrator::ReachedStepLimit)
-        failure = cat("the integrator needed more than 20000 steps between ", atTime(t), " and t = ", num(tNext),
-                      " s (the state is blowing up or the system is too stiff)");
-      else if (std::abs(integ->getTime() - tNext) > 1e-9 * h)
-        failure = cat("the integrator stopped at t = ", num(integ->getTime()), " s before reaching t = ", num(tNext),
-                      " s (", SimTK::Integrator::getSuccessfulStepStatusString(status), ")");
-    } catch (const std::exception& e) {
-      failure = cat("the integrator failed after ", atTime(t), ": ", e.what());
-    }
+    const std::string failure = stepper->advance(t, tNext);
     if (!failure.empty()) {
       result.status = RunStatus::Diverged;
       result.reason = failure;
@@ -402,6 +640,7 @@ SimulationResult simulate(const SystemDescription& plant, Controller& controller
     result.metrics.torqueEffort = effort;
     if (lastError.size()) result.metrics.finalError = lastError.norm();
   }
+  result.integrator = integratorName(kind);
   result.wallSeconds =
       std::chrono::duration<double>(std::chrono::steady_clock::now() - wallStart).count();
   return result;

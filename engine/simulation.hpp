@@ -13,11 +13,19 @@ namespace osclab {
 
 enum class IntegratorKind {
   RungeKuttaMerson,    // 4th order, error-controlled: the default
+  RungeKutta4,         // classical RK4 without error control, fixed step min(control period, maxStepSize or 1 ms)
+  RungeKuttaNystrom4,  // 4th-order Runge-Kutta-Nystrom for qdd = f(q, qd), fixed step as RungeKutta4: the fastest
   RungeKuttaFeldberg,  // 5th order, error-controlled
   RungeKutta3,         // 3rd order, error-controlled
   SemiExplicitEuler2,  // cheap, error-controlled, less accurate
   ExplicitEuler,       // fixed step = the control period (for showing integration error)
 };
+
+/// The integrator's name in lab scripts and reports ("runge_kutta_nystrom4", ...), and back
+/// (nullopt for an unknown name). integratorNames() lists them all, the default first.
+const char* integratorName(IntegratorKind kind);
+std::optional<IntegratorKind> integratorFromName(const std::string& name);
+const std::vector<std::string>& integratorNames();
 
 /// A force on the end-effector point during [start, end) (ground frame, N).
 struct Disturbance {
@@ -38,7 +46,7 @@ struct SimulationOptions {
   double controlRate = 1000.0;    // [Hz], > 0; the torque is held between samples
   IntegratorKind integrator = IntegratorKind::RungeKuttaMerson;
   double accuracy = 1e-8;         // integrator's relative accuracy (error-controlled kinds)
-  double maxStepSize = 0;         // [s] cap on the integrator's internal step; 0 = the control period (references, benchmarks)
+  double maxStepSize = 0;         // [s] cap on the integrator's internal step; 0 = the control period (RK4: at most 1 ms)
   std::optional<Vec> torqueLimit; // per joint (n) [N m]; default: the description's limits
   SensorNoise noise;
   bool computationDelay = false;  // the torque computed at sample k is applied from sample k+1
@@ -61,6 +69,7 @@ struct SimulationResult {
   int saturatedSamples = 0;    // samples at which any joint's torque was clipped
   Vec finalQ, finalQd;
   double wallSeconds = 0;
+  std::string integrator;      // integratorName of the one that ran
 };
 
 /// Simulates `plant` under `controller`, which sees the robot through a Model built from

@@ -80,7 +80,7 @@ int simulateFn(lua_State* L) {
   Options o(L, 1, 1,
             {"plant", "controller", "model", "trajectory", "q0", "qd0", "duration", "rate", "integrator",
              "accuracy", "torque_limit", "noise", "delay", "disturbance", "gains", "label", "record",
-             "max_joint_speed", "max_joint_angle"});
+             "max_joint_speed", "max_joint_angle", "max_step"});
   if (!o.has("plant")) o.missing("plant", "an Arm or a SpringMassDamper");
   o.push("plant");
   const SystemDescription* plantPtr = testSystem(L, -1);
@@ -101,15 +101,10 @@ int simulateFn(lua_State* L) {
   opt.qd0 = initialState(L, o, "qd0", plant);
   opt.duration = o.positive("duration", opt.duration);
   opt.controlRate = o.positive("rate", opt.controlRate);
-  std::string integrator = o.choice(
-      "integrator",
-      {"runge_kutta_merson", "runge_kutta_feldberg", "runge_kutta3", "semi_explicit_euler2", "explicit_euler"},
-      "runge_kutta_merson");
-  opt.integrator = integrator == "runge_kutta_merson"     ? IntegratorKind::RungeKuttaMerson
-                   : integrator == "runge_kutta_feldberg" ? IntegratorKind::RungeKuttaFeldberg
-                   : integrator == "runge_kutta3"         ? IntegratorKind::RungeKutta3
-                   : integrator == "semi_explicit_euler2" ? IntegratorKind::SemiExplicitEuler2
-                                                          : IntegratorKind::ExplicitEuler;
+  std::vector<const char*> integrators;
+  for (const std::string& name : integratorNames()) integrators.push_back(name.c_str());
+  opt.integrator = *integratorFromName(o.choice("integrator", integrators, integratorName(SimulationOptions().integrator)));
+  if (o.has("max_step")) opt.maxStepSize = o.positive("max_step", 0);
   opt.accuracy = o.positive("accuracy", opt.accuracy);
   if (opt.accuracy >= 1) o.fail("accuracy", "must be in (0, 1), got " + formatNumber(opt.accuracy));
   if (o.has("torque_limit")) {
@@ -315,6 +310,7 @@ int resultIndex(lua_State* L) {  // upvalue 1: methods
   if (!std::strcmp(key, "final_q")) return pushVector(L, s.finalQ), 1;
   if (!std::strcmp(key, "final_qd")) return pushVector(L, s.finalQd), 1;
   if (!std::strcmp(key, "wall_seconds")) return lua_pushnumber(L, s.wallSeconds), 1;
+  if (!std::strcmp(key, "integrator")) return lua_pushstring(L, s.integrator.c_str()), 1;
   if (!std::strcmp(key, "label")) return lua_pushstring(L, r.label.c_str()), 1;
   if (!std::strcmp(key, "plant")) return pushSystem(L, r.plant), 1;
   if (!std::strcmp(key, "samples")) return lua_pushinteger(L, s.recording.rows()), 1;
@@ -334,8 +330,8 @@ int resultIndex(lua_State* L) {  // upvalue 1: methods
   lua_pop(L, 2);
   if (s.recording.has(key)) return pushChannel(L, s.recording, key), 1;
   std::vector<std::string> names = {"status", "end_time", "reason", "metrics", "events", "saturated_samples",
-                                    "final_q", "final_qd", "wall_seconds", "label", "plant", "samples", "channels",
-                                    "rms_error", "max_error", "final_error", "settling_time", "overshoot",
+                                    "final_q", "final_qd", "wall_seconds", "integrator", "label", "plant", "samples",
+                                    "channels", "rms_error", "max_error", "final_error", "settling_time", "overshoot",
                                     "peak_torque", "torque_effort"};
   for (const auto& c : s.recording.channelNames()) names.push_back(c);
   lua_pushvalue(L, lua_upvalueindex(1));

@@ -143,6 +143,92 @@ TEST_CASE("zero-order hold: the state matches an RK4 integration of the held-tor
   CHECK((ref.row(samples).transpose() - xContinuous).norm() > 1e-2);
 }
 
+TEST_CASE("fixed-step RK4 and Runge-Kutta-Nystrom converge at fourth order to the held-torque reference",
+          "[simulation][zoh][integrator]") {
+  const IntegratorKind kind = GENERATE(IntegratorKind::RungeKutta4, IntegratorKind::RungeKuttaNystrom4);
+  CAPTURE(static_cast<int>(kind));
+  const ArmDescription arm = twoLinkArm();
+  const TwoLinkClosedForm cf(TwoLinkMass::UniformRods, 1, 1, 1, 1);
+  const LambdaController::Law law = [](double t, const Vec& q, const Vec& qd) {
+    return Vec(v2(15 + 3 * std::sin(5 * t) - 20 * (q[0] - 0.4) - 8 * qd[0],
+                  5 + 2 * std::cos(3 * t) - 10 * (q[1] + 0.3) - 3 * qd[1]));
+  };
+  const double rate = 20;
+  const int samples = 40;
+  Vec x0(4);
+  x0 << 0.1, 0.2, 0.0, -0.5;
+  const Mat ref = heldTorqueReference(cf, law, x0, rate, samples, false, INFINITY, 500);
+  // Internal steps of 1, 0.5 and 0.25 ms: each halving divides a fourth-order method's global
+  // error by 2^4 = 16 (asymptotically: accept 12..20; the last ratio also carries the
+  // reference's own error of ~2e-10, so only > 10 is asked of it).
+  std::vector<double> err;
+  for (int m : {50, 100, 200}) {
+    LambdaController controller(law);
+    SimulationOptions opt;
+    opt.q0 = x0.head(2);
+    opt.qd0 = x0.tail(2);
+    opt.duration = samples / rate;
+    opt.controlRate = rate;
+    opt.integrator = kind;
+    opt.maxStepSize = 1 / rate / m;
+    const SimulationResult r = simulate(arm, controller, arm, opt);
+    REQUIRE(r.status == RunStatus::Completed);
+    err.push_back((stateRows(r) - ref).cwiseAbs().maxCoeff());
+  }
+  CAPTURE(err[0], err[1], err[2]);
+  CHECK(err[0] / err[1] > 12);
+  CHECK(err[0] / err[1] < 20);
+  CHECK(err[1] / err[2] > 10);
+  CHECK(err[1] > 1e-8);  // well above the reference's own error (2e-10): the ratios are the methods'
+  // Without error control the fixed step is the whole story: an open-loop swing sampled at 20 Hz
+  // loses 1e-6 at 1 ms (docs/performance.md), where RK Merson at accuracy 1e-8 is held to 1e-7.
+  CHECK(err[0] < 1e-5);
+}
+
+TEST_CASE("fixed-step RK4 and Runge-Kutta-Nystrom at 1 kHz under computed torque: within 1e-8 of an accurate run",
+          "[simulation][integrator]") {
+  // The case the fixed-step integrators are for (issue 7): a closed loop sampled at 1 kHz, one
+  // step per control period. The reference is RK Merson at accuracy 1e-12 with steps <= 0.1 ms.
+  const IntegratorKind kind = GENERATE(IntegratorKind::RungeKutta4, IntegratorKind::RungeKuttaNystrom4);
+  const ArmDescription arm = twoLinkArm();
+  const TwoLinkClosedForm cf(TwoLinkMass::UniformRods, 1, 1, 1, 1);
+  // Computed torque from the closed form toward a moving target: M (qdd_d + Kv ed + Kp e) + C qd + g.
+  const LambdaController::Law law = [&](double t, const Vec& q, const Vec& qd) {
+    const Vec qdes = v2(0.5 * std::sin(2 * t), 1.0 - 0.5 * std::cos(3 * t));
+    const Vec qddes = v2(std::cos(2 * t), 1.5 * std::sin(3 * t));
+    const Vec qdddes = v2(-2 * std::sin(2 * t), 4.5 * std::cos(3 * t));
+    const Vec a = qdddes + 20 * (qddes - qd) + 100 * (qdes - q);
+    return Vec(cf.M(q) * a + cf.Cqd(q, qd) + cf.gq(q));
+  };
+  SimulationOptions opt;
+  opt.q0 = v2(0.2, 0.4);
+  opt.duration = 5;
+  opt.integrator = kind;
+  LambdaController c1(law), c2(law);
+  const SimulationResult fast = simulate(arm, c1, arm, opt);
+  CHECK(fast.integrator == integratorName(kind));
+  opt.integrator = IntegratorKind::RungeKuttaMerson;
+  opt.accuracy = 1e-12;
+  opt.maxStepSize = 1e-4;
+  const SimulationResult ref = simulate(arm, c2, arm, opt);
+  CHECK(ref.integrator == "runge_kutta_merson");
+  REQUIRE(fast.status == RunStatus::Completed);
+  REQUIRE(ref.status == RunStatus::Completed);
+  CAPTURE((stateRows(fast) - stateRows(ref)).cwiseAbs().maxCoeff());
+  CHECK_THAT(stateRows(fast), WithinAbsMatrix(stateRows(ref), 1e-8));
+}
+
+TEST_CASE("integrator names round-trip and the default is RK Merson", "[simulation][integrator]") {
+  for (const std::string& name : integratorNames()) {
+    const auto kind = integratorFromName(name);
+    REQUIRE(kind);
+    CHECK(integratorName(*kind) == name);
+  }
+  CHECK(integratorNames().front() == "runge_kutta_merson");
+  CHECK(SimulationOptions().integrator == IntegratorKind::RungeKuttaMerson);
+  CHECK_FALSE(integratorFromName("rk4"));
+}
+
 TEST_CASE("zero-order hold at 1 kHz with saturation matches the clipped held-torque reference",
           "[simulation][zoh][saturation]") {
   const ArmDescription arm = twoLinkArm();
@@ -368,7 +454,8 @@ TEST_CASE("divergence is a result with its time and reason", "[simulation][diver
     opt.duration = 5.0;
     opt.maxJointSpeed = INFINITY;
     opt.maxJointAngle = INFINITY;
-    const IntegratorKind kind = GENERATE(IntegratorKind::RungeKuttaMerson, IntegratorKind::ExplicitEuler);
+    const IntegratorKind kind = GENERATE(IntegratorKind::RungeKuttaMerson, IntegratorKind::ExplicitEuler,
+                                         IntegratorKind::RungeKutta4, IntegratorKind::RungeKuttaNystrom4);
     opt.integrator = kind;
     SimulationResult r;
     REQUIRE_NOTHROW(r = simulate(arm, unstable, arm, opt));

@@ -17,7 +17,7 @@ TEST_CASE("option tables reject unknown keys, listing the valid ones", "[lua][er
                     "snippet:1: bad argument #1 to 'simulate' (unknown option 'durration'; did you mean "
                     "'duration'?; valid options: plant, controller, model, trajectory, q0, qd0, duration, rate, "
                     "integrator, accuracy, torque_limit, noise, delay, disturbance, gains, label, record, "
-                    "max_joint_speed, max_joint_angle)");
+                    "max_joint_speed, max_joint_angle, max_step)");
   CHECK_THROWS_WITH(lua.run("osclab.computed_torque{ kp = 100, kd = 20 }"),
                     "snippet:1: bad argument #1 to 'computed_torque' (unknown option 'kd'; did you mean 'kp' or "
                     "'kv'?; valid options: kp, kv)");
@@ -64,7 +64,16 @@ TEST_CASE("missing, mistyped and out-of-range options name the option", "[lua][e
                              "elbow_up, zero))"));
   CHECK_THROWS_WITH(lua.run("osclab.simulate{ plant = arm, controller = ct, integrator = 'rk4' }"),
                     Contains("(option 'integrator': unknown value 'rk4'; expected one of: runge_kutta_merson, "
-                             "runge_kutta_feldberg, runge_kutta3, semi_explicit_euler2, explicit_euler)"));
+                             "runge_kutta4, runge_kutta_nystrom4, runge_kutta_feldberg, runge_kutta3, "
+                             "semi_explicit_euler2, explicit_euler)"));
+  CHECK_THROWS_WITH(lua.run("osclab.simulate{ plant = arm, controller = ct, max_step = 0 }"),
+                    Contains("option 'max_step'"));
+  // The result names the integrator that ran: the default, or the one asked for.
+  lua.run("zero = function() return {0, 0} end");
+  CHECK(lua.string("osclab.simulate{ plant = arm, controller = zero, duration = 0.01 }.integrator") ==
+        "runge_kutta_merson");
+  CHECK(lua.string("osclab.simulate{ plant = arm, controller = zero, duration = 0.01, max_step = 5e-4, "
+                   "integrator = 'runge_kutta_nystrom4' }.integrator") == "runge_kutta_nystrom4");
   CHECK_THROWS_WITH(lua.run("osclab.simulate{ plant = arm, controller = ct, torque_limit = {10, 0} }"),
                     Contains("(option 'torque_limit': entry 2 must be > 0 (math.huge for none), got 0)"));
   CHECK_THROWS_WITH(lua.run("osclab.simulate{ plant = arm, controller = ct, gains = { kp = 1 } }"),
