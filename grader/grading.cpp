@@ -659,33 +659,44 @@ std::vector<BatchRow> gradeBatch(const Lab& lab, const std::string& folder, cons
   const char* tmpdir = mkdtemp(tmpl);
   if (!tmpdir) throw std::runtime_error(std::string("cannot create a temporary folder: ") + std::strerror(errno));
   const std::string refFile = std::string(tmpdir) + "/references.json";
+  // The reference process takes one of the `jobs` slots and runs beside the first submissions:
+  // they need its runs only after their own. It holds the write end of `refDone`; its exit (end
+  // of file there) tells the submission processes started before then that the file is complete.
+  int refDone[2];
+  if (::pipe(refDone) != 0) throw std::runtime_error(std::string("pipe failed: ") + std::strerror(errno));
   std::cout.flush();
   std::fflush(nullptr);
   pid_t refPid = fork();
   if (refPid < 0) throw std::runtime_error(std::string("fork failed: ") + std::strerror(errno));
   if (refPid == 0) {
+    ::close(refDone[0]);
     int code = 0;
     try {
       auto refs = computeReferences(lab, options.outputDirectory)(referenceKeys);
       Json j = Json::object();
       for (const auto& [k, rec] : refs) j[k] = rec.toJson();
-      std::ofstream(refFile) << dumpJson(j);
+      writeFileAtomically(refFile, dumpJson(j));  // whole or not at all: readers see no half file
     } catch (...) {
       code = 1;
     }
     std::_Exit(code);
   }
-  int refStatus = 0;
-  while (waitpid(refPid, &refStatus, 0) < 0 && errno == EINTR) {
-  }
-  const bool haveRefs = WIFEXITED(refStatus) && WEXITSTATUS(refStatus) == 0;
+  ::close(refDone[1]);
+  int refFd = refDone[0];  // open while the reference process runs; -1 once it has been reaped
 
+  // In a submission's process, after its own runs: wait for the reference process (if it was
+  // still running when this submission started), then read its file.
   ReferenceProvider fromFile = [&](const std::vector<RunKey>& keys) {
     std::map<std::string, RunRecord> out;
+    if (refFd >= 0) {
+      char c;
+      while (::read(refFd, &c, 1) < 0 && errno == EINTR) {
+      }
+    }
     Json j;
-    if (haveRefs) {
+    {
       std::ifstream in(refFile);
-      j = Json::parse(in, nullptr, false);
+      if (in) j = Json::parse(in, nullptr, false);
     }
     for (const RunKey& k : keys) {
       if (j.is_object() && j.contains(k.key())) {
@@ -791,11 +802,22 @@ std::vector<BatchRow> gradeBatch(const Lab& lab, const std::string& folder, cons
     progress(row);
   };
 
-  while (next < entries.size() || !running.empty()) {
-    while (next < entries.size() && static_cast<int>(running.size()) < jobs) launch(next++);
+  while (next < entries.size() || !running.empty() || refFd >= 0) {
+    const int busy = static_cast<int>(running.size()) + (refFd >= 0 ? 1 : 0);
+    for (int free = jobs - busy; free > 0 && next < entries.size(); --free) launch(next++);
     std::vector<pollfd> pfds;
     for (const Slot& s : running) pfds.push_back(pollfd{s.fd, POLLIN, 0});
+    if (refFd >= 0) pfds.push_back(pollfd{refFd, POLLIN, 0});
     ::poll(pfds.data(), pfds.size(), 200);
+    if (refFd >= 0 && (pfds.back().revents & (POLLIN | POLLHUP | POLLERR))) {
+      // The reference process exited: its slot is free (later submissions find the file complete).
+      int status = 0;
+      while (waitpid(refPid, &status, 0) < 0 && errno == EINTR) {
+      }
+      ::close(refFd);
+      refFd = -1;
+    }
+    if (refFd < 0 && pfds.size() > running.size()) pfds.pop_back();
     const auto now = std::chrono::steady_clock::now();
     for (std::size_t k = 0; k < running.size();) {
       Slot& s = running[k];

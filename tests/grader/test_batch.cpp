@@ -105,3 +105,40 @@ TEST_CASE("a submission that outlives the batch's time limit is stopped and gets
   CHECK(rows[0].report.score == 0);
   CHECK_THAT(rows[0].reason, Contains("was stopped"));
 }
+
+TEST_CASE("a class graded with --jobs 1, 2 or 3 gives the same gradebook", "[batch][jobs]") {
+  auto lab = Lab::load(fixture("mini_lab.lua"));
+  TempDir dir;
+  const std::string subs = dir / "class";
+  writeText(subs + "/alice/mini_lab.lua", readText(fixture("mini_solution.lua")));
+  writeText(subs + "/bob/b.lua", readText(fixture("subs/slow_pd.lua")));
+  writeText(subs + "/carol/c.lua", readText(fixture("subs/missing_scale.lua")));
+  writeText(subs + "/dave.lua", readText(fixture("subs/crashes.lua")));
+  writeText(subs + "/erin/e.lua", readText(fixture("subs/runtime_error.lua")));
+  std::string first;
+  for (int jobs : {1, 2, 3}) {
+    INFO("jobs " << jobs);
+    BatchOptions o;
+    o.jobs = jobs;
+    o.gradebook = dir / ("grades" + std::to_string(jobs) + ".csv");
+    o.progress = false;
+    const auto rows = gradeBatch(*lab, subs, o);
+    REQUIRE(rows.size() == 5);
+    // Every student graded against the class's reference runs: the reference gets them all.
+    CHECK(rows[0].report.score == 10);
+    const std::string csv = readText(o.gradebook);
+    if (jobs == 1) first = csv;
+    CHECK(csv == first);
+  }
+  // The same verdicts as grading each alone (its own reference runs, one lane per core).
+  const auto csv = parseCsv(first);
+  REQUIRE(csv.size() == 6);
+  for (std::size_t i = 1; i < csv.size(); ++i) {
+    const std::string file = csv[i][0] == "dave" ? subs + "/dave.lua" : findSolutionFile(*lab, subs + "/" + csv[i][0]);
+    Solution s{file, std::filesystem::path(file).filename().string(), false};
+    const GradeReport alone = gradeSubmission(*lab, s, computeReferences(*lab, ""), "");
+    INFO(csv[i][0]);
+    CHECK(std::stod(csv[i][2]) == alone.score);
+    for (std::size_t k = 0; k < lab->checks.size(); ++k) CHECK(std::stod(csv[i][6 + k]) == alone.checks[k].score);
+  }
+}
