@@ -13,6 +13,10 @@ local arm = osclab.two_link_arm{ l1 = L1, l2 = L2 }                     -- unifo
 local flat_arm = osclab.two_link_arm{ l1 = L1, l2 = L2, gravity = vec{ 0, 0, 0 },
                                       name = "two-link arm on a table" }  -- example 4.2.1: no gravity
 local RATE = 1000
+-- Every run is a closed loop sampled at 1 kHz: the fixed-step Runge-Kutta-Nystrom integrator
+-- (internal step 1 ms) agrees with the error-controlled default to 1e-8 there and is faster
+-- (docs/performance.md).
+local INTEGRATOR = "runge_kutta_nystrom4"
 
 --- Passes when every expectation passes. Each argument is a packed {ok, detail} pair, e.g.
 --- {osclab.expect.completed(r)}: a call inside an argument list would keep only its first value.
@@ -65,6 +69,7 @@ local function run_jt(student, p, plant, label, trajectory)
     trajectory = trajectory or osclab.set_point{ x = vec(p.target) },
     q0 = vec(p.q0),
     duration = p.duration, rate = RATE, label = label or "Jacobian transpose",
+    integrator = INTEGRATOR,
   }
 end
 
@@ -193,7 +198,7 @@ local function near_singular(student, p, run)
       controller = osclab.inverse_jacobian{ kp = vec{ 200, 200 }, kv = vec{ 30, 30 },
                                             joint_damping = vec{ 0.5, 0.5 }, gravity_compensation = true },
       trajectory = line, q0 = vec(pq.q0), duration = p.duration, rate = RATE,
-      torque_limit = vec{ 50, 50 }, label = "inverse Jacobian (lab 04)",
+      torque_limit = vec{ 50, 50 }, label = "inverse Jacobian (lab 04)", integrator = INTEGRATOR,
     }
     osclab.plot_xy{ results = { res, ij }, target = to,
                     title = "A line out of reach: Jacobian transpose vs inverse Jacobian", file = run.name .. "_xy.png" }

@@ -11,6 +11,10 @@ local L1, L2 = 1.0, 1.0
 local TORQUE_LIMIT = 50
 local arm = osclab.two_link_arm{ l1 = L1, l2 = L2, torque_limit = TORQUE_LIMIT }
 local RATE = 1000
+-- Every run is a closed loop sampled at 1 kHz: the fixed-step Runge-Kutta-Nystrom integrator
+-- (internal step 1 ms) agrees with the error-controlled default to 1e-8 there and is faster
+-- (docs/performance.md).
+local INTEGRATOR = "runge_kutta_nystrom4"
 
 --- Passes when every expectation passes. Each argument is a packed {ok, detail} pair, e.g.
 --- {osclab.expect.completed(r)}: a call inside an argument list would keep only its first value.
@@ -66,7 +70,7 @@ local function run_ij(student, p, lambda, trajectory, label)
     gains = { kp = vec(p.kp), kv = vec(p.kv), joint_damping = vec(p.joint_damping), lambda = lambda },
     trajectory = trajectory,
     q0 = vec(p.q0),
-    duration = p.duration, rate = RATE, label = label,
+    duration = p.duration, rate = RATE, label = label, integrator = INTEGRATOR,
   }
 end
 

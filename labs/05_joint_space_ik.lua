@@ -11,6 +11,10 @@
 local L1, L2 = 1.0, 1.0
 local ARM = { l1 = L1, l2 = L2 }
 local arm = osclab.two_link_arm{ l1 = L1, l2 = L2 }
+-- Every run is a closed loop sampled at 100 Hz or 1 kHz: the fixed-step Runge-Kutta-Nystrom integrator
+-- (internal step 1 ms) agrees with the error-controlled default to 1e-8 there and is faster
+-- (docs/performance.md).
+local INTEGRATOR = "runge_kutta_nystrom4"
 local KP, KV = 100, 20                 -- joint computed torque (theory.md's typical values)
 
 -- ---- Lab-side closed forms (the reference the differencing statistics are measured against) ---
@@ -146,7 +150,7 @@ local function circle(student, p, run)
     log_t[#log_t + 1], log_used[#log_used + 1], log_exact[#log_exact + 1] = ctx.t, qdd_d, exact
     return ctx.M * (qdd_d + KV * (qd_d - ctx.qd) + KP * (q_d - ctx.q)) + ctx.Cqd + ctx.g
   end
-  local res = osclab.simulate{
+  local res = osclab.simulate{ integrator = INTEGRATOR,
     plant = arm, model = arm, controller = controller, trajectory = traj,
     q0 = q0, qd0 = qd0, duration = p.duration, rate = p.rate, label = p.label,
   }

@@ -10,6 +10,10 @@
 local L1, L2 = 1.0, 1.0
 local ARM = { l1 = L1, l2 = L2 }
 local arm = osclab.two_link_arm{ l1 = L1, l2 = L2 }
+-- Every run is a closed loop sampled at 1 kHz: the fixed-step Runge-Kutta-Nystrom integrator
+-- (internal step 1 ms) agrees with the error-controlled default to 1e-8 there and is faster
+-- (docs/performance.md).
+local INTEGRATOR = "runge_kutta_nystrom4"
 local KP = 150                                   -- theory.md: Cartesian computed torque 150-225
 local KV = 2 * math.sqrt(KP)                     -- critical damping
 
@@ -99,7 +103,7 @@ local function dynamics(student, p, _)
 end
 
 local function run_cct(student, p, trajectory, q0, label)
-  return osclab.simulate{
+  return osclab.simulate{ integrator = INTEGRATOR,
     plant = arm, model = arm,
     controller = student.cartesian_computed_torque, gains = { kp = vec(p.kp), kv = vec(p.kv) },
     trajectory = trajectory, q0 = q0, duration = p.duration, rate = 1000, label = label,
@@ -117,10 +121,10 @@ local function set_point(student, p, run)
   local cf, cf_t = closed_form_deviation(res, p.target, p.kp)
   local out = { result = res, deviation = dev / dist, distance = dist, closed_form = cf, closed_form_t = cf_t }
   if p.compare then
-    local pd = osclab.simulate{ plant = arm, model = arm, q0 = q0, duration = p.duration,
+    local pd = osclab.simulate{ integrator = INTEGRATOR, plant = arm, model = arm, q0 = q0, duration = p.duration,
       controller = osclab.joint_pd{ kp = 100, kv = 20, gravity_compensation = true },
       trajectory = osclab.set_point{ q = ik(p.target) }, label = "joint PD + g" }
-    local jt = osclab.simulate{ plant = arm, model = arm, q0 = q0, duration = p.duration,
+    local jt = osclab.simulate{ integrator = INTEGRATOR, plant = arm, model = arm, q0 = q0, duration = p.duration,
       controller = osclab.jacobian_transpose{ stiffness = 400, damping = 40, joint_damping = 0.5,
                                               gravity_compensation = true },
       trajectory = osclab.set_point{ x = vec(p.target) }, label = "Jacobian transpose + g" }
@@ -151,7 +155,7 @@ local function line(student, p, run)
   local q0 = ik(p.from)
   local res = run_cct(student, p, traj, q0, "Cartesian computed torque")
   local kp, kv = vec(p.kp), vec(p.kv)
-  local no_jdot = osclab.simulate{ plant = arm, model = arm, trajectory = traj, q0 = q0,
+  local no_jdot = osclab.simulate{ integrator = INTEGRATOR, plant = arm, model = arm, trajectory = traj, q0 = q0,
     duration = p.duration, label = "without Jdot qd",
     controller = function(ctx)
       local J, Lambda = ctx.J, ctx.Lambda
@@ -162,7 +166,7 @@ local function line(student, p, run)
   local out = { result = res, no_jdot_max_error = no_jdot.max_error, sources = {} }
   local base
   for _, src in ipairs{ "simbody", "finite_difference", "auto_diff" } do
-    local r = osclab.simulate{ plant = arm, model = arm, trajectory = traj, q0 = q0, duration = p.duration,
+    local r = osclab.simulate{ integrator = INTEGRATOR, plant = arm, model = arm, trajectory = traj, q0 = q0, duration = p.duration,
       controller = osclab.cartesian_computed_torque{ kp = kp, kv = kv, jdot = src }, label = "Jdot: " .. src }
     local x = r:channel("x")
     base = base or x

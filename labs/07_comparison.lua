@@ -9,6 +9,10 @@
 
 local L1, L2 = 1.0, 1.0
 local arm = osclab.two_link_arm{ l1 = L1, l2 = L2 }
+-- Every run is a closed loop sampled at 100 Hz or 1 kHz: the fixed-step Runge-Kutta-Nystrom integrator
+-- (internal step 1 ms) agrees with the error-controlled default to 1e-8 there and is faster
+-- (docs/performance.md).
+local INTEGRATOR = "runge_kutta_nystrom4"
 
 local JOINT = { kp = 100, kv = 20 }                            -- theory.md's joint CT values
 local JT = { stiffness = 400, damping = 40, joint_damping = 0.5 }
@@ -93,7 +97,7 @@ local function simulate(p, controller, label, gains)
   return osclab.simulate{
     plant = arm, model = model_of(p), controller = controller, gains = gains, label = label,
     trajectory = traj, q0 = q0, qd0 = qd0, duration = p.duration, rate = p.rate,
-    torque_limit = p.torque_limit,
+    torque_limit = p.torque_limit, integrator = INTEGRATOR,
   }
 end
 

@@ -8,6 +8,10 @@
 -- ex'' + Kv ex' + Kp ex = 0 whatever the posture does, and at rest N^T M (q_p - q) = 0.
 
 local arm = osclab.three_link_arm{}           -- links 1.0, 0.8, 0.6 m; rods 1.0, 0.8, 0.6 kg
+-- Every run is a closed loop sampled at 1 kHz: the fixed-step Runge-Kutta-Nystrom integrator
+-- (internal step 1 ms) agrees with the error-controlled default to 1e-8 there and is faster
+-- (docs/performance.md).
+local INTEGRATOR = "runge_kutta_nystrom4"
 local KP = 150
 local KV = 2 * math.sqrt(KP)
 
@@ -81,12 +85,12 @@ local function posture_hold(student, p, run)
   local skipped = {}                   -- why plots could not be drawn, if they could not
   local q0 = vec(p.q0)
   local hold = model_at(arm, q0).x
-  local res = osclab.simulate{
+  local res = osclab.simulate{ integrator = INTEGRATOR,
     plant = arm, model = arm, controller = student.redundant_controller, gains = gains_of(p),
     trajectory = osclab.set_point{ x = hold }, q0 = q0, duration = p.duration, label = "dynamically consistent N^T",
   }
   -- The same with the projector built from the pseudo-inverse (the lab's own law, for contrast).
-  local pinv = osclab.simulate{
+  local pinv = osclab.simulate{ integrator = INTEGRATOR,
     plant = arm, model = arm, trajectory = osclab.set_point{ x = hold }, q0 = q0, duration = p.duration,
     label = "pseudo-inverse projector",
     controller = function(ctx)
@@ -122,7 +126,7 @@ end
 --- e(0) (1 + wn t) exp(-wn t) on each axis.
 local function set_point(student, p, run)
   local skipped = {}                   -- why plots could not be drawn, if they could not
-  local res = osclab.simulate{
+  local res = osclab.simulate{ integrator = INTEGRATOR,
     plant = arm, model = arm, controller = student.redundant_controller, gains = gains_of(p),
     trajectory = osclab.set_point{ x = vec(p.target) }, q0 = vec(p.q0), duration = p.duration,
     label = "task set point + posture",
@@ -166,9 +170,9 @@ local function circle(student, p, run)
   local start = model_at(arm, q0)
   local qd0 = start.J:pinv() * xd0
   if p.posture == "start" then p.posture = { q0[1], q0[2], q0[3] } end
-  local with = osclab.simulate{ plant = arm, model = arm, controller = student.redundant_controller, gains = gains_of(p),
+  local with = osclab.simulate{ integrator = INTEGRATOR, plant = arm, model = arm, controller = student.redundant_controller, gains = gains_of(p),
     trajectory = traj, q0 = q0, qd0 = qd0, duration = p.duration, label = "with posture control" }
-  local free = osclab.simulate{ plant = arm, model = arm, controller = student.redundant_controller,
+  local free = osclab.simulate{ integrator = INTEGRATOR, plant = arm, model = arm, controller = student.redundant_controller,
     gains = copy(gains_of(p), { posture_kp = 0, posture_kv = 0 }),
     trajectory = traj, q0 = q0, qd0 = qd0,
     duration = p.duration, label = "without posture control" }
