@@ -3,6 +3,7 @@
 //   - "replay": the loop with a controller that only replays precomputed torques (the bare
 //     plant integration plus the per-sample restart, along the same trajectory);
 //   - the built-in C++ joint computed-torque controller, recording on and off;
+//     each with the default integrator (RK Merson) and the labs' (fixed-step RK Nystrom 4);
 //   - the final-state error of each run against a reference run (RK Feldberg, accuracy 1e-12,
 //     internal steps of at most 0.1 ms);
 //   - a sweep of integrators and accuracies (cost against error) for the computed-torque run.
@@ -136,27 +137,32 @@ void runScenario(const Scenario& s, double duration, bool sweep) {
               s.label.c_str(), duration);
   std::printf("reference: RK Feldberg, accuracy 1e-12, steps <= 0.1 ms, %.3f s wall, final tracking error %.3g rad\n",
               reference.wallSeconds, reference.metrics.finalError);
-  std::printf("%-44s %10s %10s %10s %12s\n", "run (default integrator and accuracy)", "us/step", "wall us", "sim s/s",
-              "final err");
-
   SimulationOptions o = baseOptions(s, duration);
-  const Timed withRec = timed(s, *ct, o, 3);
-  Replay replay(withRec.result.recording.matrix("tau"));
-  SimulationOptions bare = o;
-  bare.record = false;
-  bare.trajectory = nullptr;
-  const Timed replayRun = timed(s, replay, bare, 3);
-  SimulationOptions noRec = o;
-  noRec.record = false;
-  const Timed withoutRec = timed(s, *ct, noRec, 3);
-  auto row = [&](const char* what, const Timed& r) {
-    std::printf("%-44s %10.2f %10.2f %10.1f %12.3g\n", what, r.cpu / steps * 1e6, r.result.wallSeconds / steps * 1e6,
-                duration / r.cpu, stateError(r.result, reference));
-  };
-  row("replayed torques, no recording (bare loop)", replayRun);
-  row("C++ computed torque, no recording", withoutRec);
-  row("C++ computed torque, recording on", withRec);
-  std::printf("controller + recording add %.0f%% to the bare loop (CPU time)\n", 100 * (withRec.cpu / replayRun.cpu - 1));
+  for (IntegratorKind kind : {IntegratorKind::RungeKuttaMerson, IntegratorKind::RungeKuttaNystrom4}) {
+    std::printf("%-44s %10s %10s %10s %12s\n",
+                kind == IntegratorKind::RungeKuttaMerson ? "RK Merson (the default), accuracy 1e-8"
+                                                         : "RK Nystrom 4, fixed step 1 ms (the labs')",
+                "us/step", "wall us", "sim s/s", "final err");
+    SimulationOptions ok = o;
+    ok.integrator = kind;
+    const Timed withRec = timed(s, *ct, ok, 3);
+    Replay replay(withRec.result.recording.matrix("tau"));
+    SimulationOptions bare = ok;
+    bare.record = false;
+    bare.trajectory = nullptr;
+    const Timed replayRun = timed(s, replay, bare, 3);
+    SimulationOptions noRec = ok;
+    noRec.record = false;
+    const Timed withoutRec = timed(s, *ct, noRec, 3);
+    auto row = [&](const char* what, const Timed& r) {
+      std::printf("  %-42s %10.2f %10.2f %10.1f %12.3g\n", what, r.cpu / steps * 1e6, r.result.wallSeconds / steps * 1e6,
+                  duration / r.cpu, stateError(r.result, reference));
+    };
+    row("replayed torques, no recording (bare loop)", replayRun);
+    row("C++ computed torque, no recording", withoutRec);
+    row("C++ computed torque, recording on", withRec);
+    std::printf("  controller + recording add %.0f%% to the bare loop (CPU time)\n", 100 * (withRec.cpu / replayRun.cpu - 1));
+  }
 
   if (!sweep) return;
   std::printf("%-24s %10s %12s %14s\n", "integrator", "accuracy", "us/step", "final err");

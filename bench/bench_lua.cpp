@@ -1,8 +1,9 @@
 // osclab_bench_lua: a computed-torque controller written in Lua against the built-in C++ one
-// (docs/performance.md). Two-link arm, 10 s at 1 kHz along the same via points as osclab_bench,
-// Kp 100, Kv 20, recording on, default integrator; both runs go through osclab.simulate in one
-// lab-like Lua state (openOsclab). Prints CPU and wall us per control step, simulated s per CPU s,
-// and the final-state difference between the two runs.
+// (docs/performance.md). The two-link and the spatial arm, 10 s at 1 kHz along the via points of
+// osclab_bench, Kp 100, Kv 20, recording on, for each integrator a lab would choose; every run
+// goes through osclab.simulate in one lab-like Lua state (openOsclab). Prints CPU and wall us per
+// control step, simulated s per CPU s, the final-state error against a reference run (RK
+// Feldberg, accuracy 1e-12, steps <= 0.1 ms) and the difference between the Lua and C++ runs.
 // Usage: osclab_bench_lua [--quick]   (--quick: 2 s runs)
 #include <time.h>
 
@@ -12,6 +13,7 @@
 #include <cstdlib>
 #include <cstring>
 #include <string>
+#include <vector>
 
 #include "lua_bindings/osclab_lua.hpp"
 
@@ -28,11 +30,23 @@ double clockSeconds(clockid_t id) {
   return ts.tv_sec + 1e-9 * ts.tv_nsec;
 }
 
+// Returns the runs of one arm: runs.lua(integrator), runs.cpp(integrator), runs.reference().
 const char* kScript = R"lua(
-local D = ...
-local arm = osclab.two_link_arm()
-local path = osclab.via_points{ points = { {0.2, 0.4}, {1.2, -0.8}, {-0.3, 1.5}, {0.2, 0.4} },
-                                times = { 0, 0.3 * D, 0.6 * D, 0.9 * D } }
+local D, which = ...
+local arm, a, b, c
+if which == "two_link" then
+  arm = osclab.two_link_arm()
+  a, b, c = {0.2, 0.4}, {1.2, -0.8}, {-0.3, 1.5}
+else  -- the spatial arm: home -> ready -> ready turned and raised -> home, as in osclab_bench
+  arm = osclab.spatial_arm()
+  a, b, c = {}, {}, {}
+  for i = 1, arm.dof do
+    a[i], b[i] = arm:pose("home")[i], arm:pose("ready")[i]
+    c[i] = b[i]
+  end
+  c[1], c[3] = -0.8, 1.0
+end
+local path = osclab.via_points{ points = { a, b, c, a }, times = { 0, 0.3 * D, 0.6 * D, 0.9 * D } }
 local function computed_torque(ctx)
   local kp, kv = ctx.gains.kp, ctx.gains.kv
   return ctx.M * (ctx.qdd_d + kv * (ctx.qd_d - ctx.qd) + kp * (ctx.q_d - ctx.q)) + ctx.Cqd + ctx.g
@@ -40,15 +54,15 @@ end
 local builtin = osclab.computed_torque{ kp = 100, kv = 20 }
 local runs = {}
 runs.lua = function(integrator)
-  return osclab.simulate{ plant = arm, q0 = {0.2, 0.4}, duration = D, trajectory = path, integrator = integrator,
+  return osclab.simulate{ plant = arm, q0 = a, duration = D, trajectory = path, integrator = integrator,
                           controller = computed_torque, gains = { kp = 100, kv = 20 } }
 end
 runs.cpp = function(integrator)
-  return osclab.simulate{ plant = arm, q0 = {0.2, 0.4}, duration = D, trajectory = path, integrator = integrator,
+  return osclab.simulate{ plant = arm, q0 = a, duration = D, trajectory = path, integrator = integrator,
                           controller = builtin }
 end
 runs.reference = function()
-  return osclab.simulate{ plant = arm, q0 = {0.2, 0.4}, duration = D, trajectory = path,
+  return osclab.simulate{ plant = arm, q0 = a, duration = D, trajectory = path,
                           integrator = "runge_kutta_feldberg", accuracy = 1e-12, max_step = 1e-4,
                           controller = builtin }
 end
@@ -57,22 +71,24 @@ return runs
 
 struct Run {
   double cpu = 0, wall = 0;
-  double q[2] = {0, 0}, qd[2] = {0, 0};
+  std::vector<double> q, qd;
   int samples = 0;
   std::string label;
 };
 
-// Calls runs[name]() `repeats` times; keeps the best by process CPU time and the final state.
+[[noreturn]] void die(lua_State* L) {
+  std::fprintf(stderr, "osclab_bench_lua: %s\n", lua_tostring(L, -1));
+  std::exit(1);
+}
+
+// Calls runs[name](integrator) `repeats` times; keeps the best by process CPU time and the final state.
 Run timedRun(lua_State* L, int runsIdx, const char* name, const char* integrator, int repeats) {
   Run best;
   for (int i = 0; i < repeats; ++i) {
     lua_getfield(L, runsIdx, name);
     lua_pushstring(L, integrator);
     const double c0 = clockSeconds(CLOCK_PROCESS_CPUTIME_ID), w0 = clockSeconds(CLOCK_MONOTONIC);
-    if (lua_pcall(L, 1, 1, 0) != LUA_OK) {
-      std::fprintf(stderr, "osclab_bench_lua: %s\n", lua_tostring(L, -1));
-      std::exit(1);
-    }
+    if (lua_pcall(L, 1, 1, 0) != LUA_OK) die(L);
     const double cpu = clockSeconds(CLOCK_PROCESS_CPUTIME_ID) - c0, wall = clockSeconds(CLOCK_MONOTONIC) - w0;
     osclab::lua::LuaResult* r = osclab::lua::checkResult(L, -1);
     if (i == 0 || cpu < best.cpu) {
@@ -80,15 +96,50 @@ Run timedRun(lua_State* L, int runsIdx, const char* name, const char* integrator
       best.wall = wall;
       best.samples = r->result.recording.matrix("tau").rows();
       best.label = r->label;
-      for (int j = 0; j < 2; ++j) {
-        best.q[j] = r->result.finalQ[j];
-        best.qd[j] = r->result.finalQd[j];
-      }
+      const auto& fq = r->result.finalQ;
+      const auto& fqd = r->result.finalQd;
+      best.q.assign(fq.data(), fq.data() + fq.size());
+      best.qd.assign(fqd.data(), fqd.data() + fqd.size());
     }
     lua_pop(L, 1);
     lua_gc(L, LUA_GCCOLLECT);
   }
   return best;
+}
+
+/// max |q, qd| difference of two final states.
+double difference(const Run& a, const Run& b) {
+  double d = 0;
+  for (size_t j = 0; j < a.q.size(); ++j) d = std::max({d, std::fabs(a.q[j] - b.q[j]), std::fabs(a.qd[j] - b.qd[j])});
+  return d;
+}
+
+void benchArm(lua_State* L, const char* which, double duration) {
+  const double steps = duration * 1000;
+  if (luaL_loadbuffer(L, kScript, std::strlen(kScript), "=bench_lua") != LUA_OK) die(L);
+  lua_pushnumber(L, duration);
+  lua_pushstring(L, which);
+  if (lua_pcall(L, 2, 1, 0) != LUA_OK) die(L);
+  const int runsIdx = lua_gettop(L);
+  const Run reference = timedRun(L, runsIdx, "reference", "", 1);
+  std::printf("\n== %s arm, %g s at 1 kHz, computed torque (Kp 100, Kv 20), recording on, via osclab.simulate ==\n",
+              which, duration);
+  std::printf("reference: runge_kutta_feldberg, accuracy 1e-12, max_step 1e-4, C++ controller\n");
+  std::printf("%-22s %-10s %10s %10s %10s %9s %11s\n", "integrator", "controller", "us/step", "wall us", "sim s/s",
+              "samples", "final err");
+  for (const char* integrator : {"runge_kutta_merson", "runge_kutta4", "runge_kutta_nystrom4"}) {
+    const Run cpp = timedRun(L, runsIdx, "cpp", integrator, 3);
+    const Run lua = timedRun(L, runsIdx, "lua", integrator, 3);
+    auto row = [&](const char* what, const Run& r) {
+      std::printf("%-22s %-10s %10.2f %10.2f %10.1f %9d %11.3g\n", integrator, what, r.cpu / steps * 1e6,
+                  r.wall / steps * 1e6, duration / r.cpu, r.samples, difference(r, reference));
+    };
+    row("C++", cpp);
+    row("Lua", lua);
+    std::printf("%-22s Lua adds %.0f%% to the C++ run (CPU time); Lua - C++ final state: %.3g\n", "",
+                100 * (lua.cpu / cpp.cpu - 1), difference(lua, cpp));
+  }
+  lua_pop(L, 1);
 }
 
 }  // namespace
@@ -100,49 +151,15 @@ int main(int argc, char** argv) {
     return 2;
   }
   const double duration = quick ? 2.0 : 10.0;
-  const double steps = duration * 1000;
   lua_State* L = luaL_newstate();
   luaL_openlibs(L);
   osclab::lua::openOsclab(L);
   lua_pop(L, 1);
-  if (luaL_loadbuffer(L, kScript, std::strlen(kScript), "=bench_lua") != LUA_OK) {
-    std::fprintf(stderr, "osclab_bench_lua: %s\n", lua_tostring(L, -1));
-    return 1;
-  }
-  lua_pushnumber(L, duration);
-  if (lua_pcall(L, 1, 1, 0) != LUA_OK) {
-    std::fprintf(stderr, "osclab_bench_lua: %s\n", lua_tostring(L, -1));
-    return 1;
-  }
-  const int runsIdx = lua_gettop(L);
-  const Run reference = timedRun(L, runsIdx, "reference", "", 1);
-  auto error = [&](const Run& r) {
-    double e = 0;
-    for (int j = 0; j < 2; ++j) e = std::max({e, std::fabs(r.q[j] - reference.q[j]), std::fabs(r.qd[j] - reference.qd[j])});
-    return e;
-  };
   std::printf("osclab_bench_lua: best of 3 runs by process CPU time; wall time beside it\n");
-  std::printf("\n== two-link arm, %g s at 1 kHz, computed torque (Kp 100, Kv 20), recording on, via osclab.simulate ==\n",
-              duration);
-  std::printf("reference: runge_kutta_feldberg, accuracy 1e-12, max_step 1e-4, C++ controller\n");
-  for (const char* integrator : {"runge_kutta_merson", "runge_kutta4", "runge_kutta_nystrom4"}) {
-    const Run cpp = timedRun(L, runsIdx, "cpp", integrator, 3);
-    const Run lua = timedRun(L, runsIdx, "lua", integrator, 3);
-    std::printf("\nintegrator = \"%s\"\n", integrator);
-    std::printf("%-36s %10s %10s %10s %9s %11s  %s\n", "controller", "us/step", "wall us", "sim s/s", "samples",
-                "final err", "label");
-    auto row = [&](const char* what, const Run& r) {
-      std::printf("%-36s %10.2f %10.2f %10.1f %9d %11.3g  %s\n", what, r.cpu / steps * 1e6, r.wall / steps * 1e6,
-                  duration / r.cpu, r.samples, error(r), r.label.c_str());
-    };
-    row("built-in C++ osclab.computed_torque", cpp);
-    row("Lua function(ctx) computed torque", lua);
-    double diff = 0;
-    for (int j = 0; j < 2; ++j)
-      diff = std::max({diff, std::fabs(lua.q[j] - cpp.q[j]), std::fabs(lua.qd[j] - cpp.qd[j])});
-    std::printf("Lua controller adds %.0f%% to the C++ run (CPU time); final-state difference max|q, qd| = %.3g\n",
-                100 * (lua.cpu / cpp.cpu - 1), diff);
-  }
+  std::printf("C++ = the built-in osclab.computed_torque{kp = 100, kv = 20}; Lua = function(ctx) returning\n"
+              "ctx.M * (ctx.qdd_d + kv * (ctx.qd_d - ctx.qd) + kp * (ctx.q_d - ctx.q)) + ctx.Cqd + ctx.g\n");
+  benchArm(L, "two_link", duration);
+  benchArm(L, "spatial", duration);
   lua_close(L);
   return 0;
 }
