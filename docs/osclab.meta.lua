@@ -413,6 +413,7 @@ function Context:report(kind, detail) end
 ---@field final_qd osclab.Vec
 ---@field wall_seconds number
 ---@field integrator string      the integrator that ran
+---@field final_x osclab.Vec?    the task position at the last recorded sample
 ---@field events osclab.Event[]
 ---@field metrics osclab.Metrics
 ---@field channels string[]

@@ -311,6 +311,10 @@ int resultIndex(lua_State* L) {  // upvalue 1: methods
   if (!std::strcmp(key, "final_qd")) return pushVector(L, s.finalQd), 1;
   if (!std::strcmp(key, "wall_seconds")) return lua_pushnumber(L, s.wallSeconds), 1;
   if (!std::strcmp(key, "integrator")) return lua_pushstring(L, s.integrator.c_str()), 1;
+  if (!std::strcmp(key, "final_x") && s.recording.has("x") && s.recording.rows() > 0) {
+    const Channel& x = s.recording.channel("x");
+    return pushVector(L, Eigen::Map<const Vec>(x.data.data() + x.data.size() - size_t(x.width), x.width)), 1;
+  }
   if (!std::strcmp(key, "label")) return lua_pushstring(L, r.label.c_str()), 1;
   if (!std::strcmp(key, "plant")) return pushSystem(L, r.plant), 1;
   if (!std::strcmp(key, "samples")) return lua_pushinteger(L, s.recording.rows()), 1;
@@ -330,7 +334,7 @@ int resultIndex(lua_State* L) {  // upvalue 1: methods
   lua_pop(L, 2);
   if (s.recording.has(key)) return pushChannel(L, s.recording, key), 1;
   std::vector<std::string> names = {"status", "end_time", "reason", "metrics", "events", "saturated_samples",
-                                    "final_q", "final_qd", "wall_seconds", "integrator", "label", "plant", "samples",
+                                    "final_q", "final_qd", "final_x", "wall_seconds", "integrator", "label", "plant", "samples",
                                     "channels", "rms_error", "max_error", "final_error", "settling_time", "overshoot",
                                     "peak_torque", "torque_effort"};
   for (const auto& c : s.recording.channelNames()) names.push_back(c);

@@ -307,6 +307,7 @@ TEST_CASE("results: channels, metrics, summary and a CSV in the output folder", 
   CHECK(lua.string("s.label") == "ct");
   CHECK(lua.boolean("s.final_error == res.final_error and s.max_error == res.metrics.max_error"));
   CHECK(lua.boolean("s.final_q == res.final_q and s.final_x == res.x:row(res.samples)"));
+  CHECK(lua.boolean("res.final_x == res.x:row(res.samples) and res.final_x == s.final_x"));
   CHECK(lua.boolean("s.status == 'completed' and s.reason == '' and type(s.events) == 'table'"));
   // e = q_d - q from the recorded channels.
   CHECK_THAT(lua.matrix("res.e - (res.q_d - res.q)"), WithinAbsMatrix(Mat::Zero(501, 2), 0));
