@@ -275,6 +275,10 @@ function Model:inverse_dynamics(qdd) end
 ---@param tau osclab.VecLike
 ---@return osclab.Vec
 function Model:forward_dynamics(tau) end
+---Jdot qd from a source of the Cartesian computed-torque law (default "simbody", = m.Jdqd).
+---@param source? "simbody"|"finite_difference"|"auto_diff"
+---@return osclab.Vec
+function Model:jdot_qd(source) end
 
 -- ---------------------------------------------------------------------------------------------
 -- Trajectories and controllers
@@ -342,6 +346,10 @@ function Context:inverse_dynamics(qdd) end
 ---@param tau osclab.VecLike
 ---@return osclab.Vec
 function Context:forward_dynamics(tau) end
+---Jdot qd from a source of the Cartesian computed-torque law (default "simbody", = ctx.Jdqd).
+---@param source? "simbody"|"finite_difference"|"auto_diff"
+---@return osclab.Vec
+function Context:jdot_qd(source) end
 ---Records an event of the run (result.events).
 ---@param kind string
 ---@param detail? string

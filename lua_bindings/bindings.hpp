@@ -42,6 +42,9 @@ void copyValueOrThrow(lua_State* from, int idx, lua_State* to, int maxDepth = 8,
 /// Pushes the value of query `key` of `model` (computed now) or returns false if `key` is not a
 /// query name.
 bool pushModelQuery(lua_State* L, const Model& model, const char* key);
+/// model:jdot_qd(source) and ctx:jdot_qd(source): Jdot qd of `model` at its state from the source
+/// named by argument 2 ("simbody" when absent, "finite_difference", "auto_diff").
+int pushJdotQd(lua_State* L, const Model& model);
 
 void registerArms(lua_State* L);
 void registerTrajectories(lua_State* L);

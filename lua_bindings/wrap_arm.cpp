@@ -312,6 +312,8 @@ int modelForwardDynamics(lua_State* L) {
   return 1;
 }
 
+int modelJdotQd(lua_State* L) { return pushJdotQd(L, selfModel(L)); }
+
 int modelIndex(lua_State* L) {  // upvalue 1: methods
   Model& m = selfModel(L);
   if (lua_type(L, 2) == LUA_TSTRING) {
@@ -323,7 +325,7 @@ int modelIndex(lua_State* L) {  // upvalue 1: methods
   throw LuaError(cat("Model has no field '", lua_type(L, 2) == LUA_TSTRING ? lua_tostring(L, 2) : typeName(L, 2),
                      "' (fields: q, qd, M, Cqd, g, J, Jdqd, x, xdot, Lambda, manipulability, condition, "
                      "friction, p, R, joint_positions, dof, task_dim; methods: set_state, "
-                     "inverse_dynamics, forward_dynamics)"));
+                     "inverse_dynamics, forward_dynamics, jdot_qd)"));
 }
 
 int modelTostring(lua_State* L) {
@@ -460,6 +462,7 @@ void registerArms(lua_State* L) {
   registerType(L, kSpringType, gcUserdata<SystemDescription>, wrap<springIndex>, springMethods,
                wrap<springTostring>);
   const luaL_Reg modelMethods[] = {{"set_state", wrap<modelSetState>},
+                                   {"jdot_qd", wrap<modelJdotQd>},
                                    {"inverse_dynamics", wrap<modelInverseDynamics>},
                                    {"forward_dynamics", wrap<modelForwardDynamics>},
                                    {nullptr, nullptr}};

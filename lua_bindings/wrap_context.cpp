@@ -8,6 +8,7 @@
 #include <cstring>
 #include <memory>
 
+#include "engine/controllers/controllers.hpp"
 #include "engine/model.hpp"
 #include "lua_bindings/bindings.hpp"
 
@@ -21,7 +22,7 @@ enum Field : int {
   F_t = 1, F_q, F_qd, F_q_d, F_qd_d, F_qdd_d, F_x_d, F_xd_d, F_xdd_d, F_gains,
   F_M, F_Cqd, F_g, F_J, F_Jdqd, F_x, F_xdot, F_Lambda, F_manipulability, F_condition, F_dof,
   F_task_dim, F_friction, F_p, F_R, F_joint_positions,
-  F_inverse_dynamics, F_forward_dynamics, F_report,
+  F_inverse_dynamics, F_forward_dynamics, F_report, F_jdot_qd,
   F_count
 };
 
@@ -29,7 +30,7 @@ const char* const kFieldNames[F_count] = {
     "", "t", "q", "qd", "q_d", "qd_d", "qdd_d", "x_d", "xd_d", "xdd_d", "gains",
     "M", "Cqd", "g", "J", "Jdqd", "x", "xdot", "Lambda", "manipulability", "condition", "dof",
     "task_dim", "friction", "p", "R", "joint_positions",
-    "inverse_dynamics", "forward_dynamics", "report"};
+    "inverse_dynamics", "forward_dynamics", "report", "jdot_qd"};
 
 int fieldId(const char* key) {
   for (int i = 1; i < F_count; ++i)
@@ -125,6 +126,29 @@ void pushOrNil(lua_State* L, const Vec& v) {
   else lua_pushnil(L);
 }
 
+}  // namespace
+
+int pushJdotQd(lua_State* L, const Model& model) {
+  static const char* const names[] = {"simbody", "finite_difference", "auto_diff"};
+  static const JdotSource sources[] = {JdotSource::Simbody, JdotSource::FiniteDifference, JdotSource::AutoDiff};
+  JdotSource source = JdotSource::Simbody;
+  if (!lua_isnoneornil(L, 2)) {
+    if (lua_type(L, 2) != LUA_TSTRING)
+      throw ArgError(2, "a Jdot qd source expected (\"simbody\", \"finite_difference\" or \"auto_diff\"), got a " +
+                            typeName(L, 2));
+    const char* name = lua_tostring(L, 2);
+    int i = 0;
+    while (i < 3 && std::strcmp(name, names[i]) != 0) ++i;
+    if (i == 3)
+      throw ArgError(2, cat("unknown Jdot qd source '", name, "'; expected one of: simbody, finite_difference, auto_diff"));
+    source = sources[i];
+  }
+  pushVector(L, jacobianDotTimesQdot(model, source));
+  return 1;
+}
+
+namespace {
+
 LuaContext* selfContext(lua_State* L, const ControlContext** ctx) {
   auto* c = static_cast<LuaContext*>(testUserdata(L, 1, kContextType));
   if (!c) typeError(L, 1, "Context");
@@ -169,6 +193,7 @@ int contextIndex(lua_State* L) {  // upvalue 1: name -> field id
     case F_inverse_dynamics:
     case F_forward_dynamics:
     case F_report:
+    case F_jdot_qd:
       lua_pushvalue(L, 2);
       lua_rawget(L, lua_upvalueindex(2));  // the methods table
       return 1;
@@ -194,6 +219,12 @@ int contextInverseDynamics(lua_State* L) {
     throw ArgError(2, cat("qdd must have ", ctx->model.dof(), " values, got ", qdd.size()));
   pushVector(L, ctx->model.inverseDynamics(qdd));
   return 1;
+}
+
+int contextJdotQd(lua_State* L) {
+  const ControlContext* ctx;
+  selfContext(L, &ctx);
+  return pushJdotQd(L, ctx->model);
 }
 
 int contextForwardDynamics(lua_State* L) {
@@ -248,6 +279,7 @@ void registerContext(lua_State* L) {
   const luaL_Reg methods[] = {{"inverse_dynamics", wrap<contextInverseDynamics>},
                               {"forward_dynamics", wrap<contextForwardDynamics>},
                               {"report", wrap<contextReport>},
+                              {"jdot_qd", wrap<contextJdotQd>},
                               {nullptr, nullptr}};
   setFunctions(L, methods);
   lua_pushcclosure(L, wrap<contextIndex>, 2), lua_setfield(L, -2, "__index");

@@ -143,7 +143,7 @@ TEST_CASE("the context holds the sample and the model's queries", "[lua][context
           x_d = ctx.x_d, M = ctx.M, M2 = ctx.M, Cqd = ctx.Cqd, g = ctx.g, J = ctx.J, Jdqd = ctx.Jdqd,
           x = ctx.x, xdot = ctx.xdot, Lambda = ctx.Lambda, w = ctx.manipulability, c = ctx.condition,
           dof = ctx.dof, kp = ctx.gains.kp, a2 = ctx.gains.nested.a[2],
-          id = ctx:inverse_dynamics(vec{1, 2}) }
+          id = ctx:inverse_dynamics(vec{1, 2}), jd_ad = ctx:jdot_qd("auto_diff") }
         return vec{0, 0}
       end }
   )");
@@ -170,6 +170,7 @@ TEST_CASE("the context holds the sample and the model's queries", "[lua][context
     CHECK_THAT(Mat(lua.vector(s + "g")), WithinAbsMatrix(model.gravityTorque(), 0));
     CHECK_THAT(lua.matrix(s + "J"), WithinAbsMatrix(model.jacobian(), 0));
     CHECK_THAT(Mat(lua.vector(s + "Jdqd")), WithinAbsMatrix(model.jacobianDotTimesQdot(), 0));
+    CHECK_THAT(Mat(lua.vector(s + "jd_ad")), WithinAbsMatrix(model.jacobianDotTimesQdot(), 1e-12));
     CHECK_THAT(Mat(lua.vector(s + "x")), WithinAbsMatrix(model.taskPosition(), 0));
     CHECK_THAT(Mat(lua.vector(s + "xdot")), WithinAbsMatrix(model.taskVelocity(), 0));
     CHECK_THAT(lua.matrix(s + "Lambda"), WithinAbsMatrix(model.taskInertia(), 0));
@@ -207,6 +208,15 @@ TEST_CASE("model queries from a script match the closed forms of the two-link ar
   CHECK_THAT(Mat(lua.vector("m.g")), WithinAbsMatrix(g, 1e-12));
   CHECK_THAT(lua.matrix("m.J"), WithinAbsMatrix(J, 1e-12));
   CHECK_THAT(Mat(lua.vector("m.Jdqd")), WithinAbsMatrix(Jdqd, 1e-12));
+  // The three sources of the Cartesian computed-torque law: Simbody's bias term and automatic
+  // differentiation to round-off; central differences with h = 1e-6 s to O(h^2) |qd|^3.
+  CHECK_THAT(Mat(lua.vector("m:jdot_qd()")), WithinAbsMatrix(Jdqd, 1e-12));
+  CHECK_THAT(Mat(lua.vector("m:jdot_qd('simbody')")), WithinAbsMatrix(Jdqd, 1e-12));
+  CHECK_THAT(Mat(lua.vector("m:jdot_qd('auto_diff')")), WithinAbsMatrix(Jdqd, 1e-12));
+  CHECK_THAT(Mat(lua.vector("m:jdot_qd('finite_difference')")), WithinAbsMatrix(Jdqd, 1e-6));
+  CHECK_THROWS_WITH(lua.run("m:jdot_qd('analytic')"),
+                    Contains("unknown Jdot qd source 'analytic'; expected one of: simbody, finite_difference, auto_diff"));
+  CHECK_THROWS_WITH(lua.run("m:jdot_qd(1)"), Contains("a Jdot qd source expected"));
   CHECK_THAT(Mat(lua.vector("m.x")), WithinAbsMatrix((Vec(2) << l1 * c1 + l2 * c12, l1 * s1 + l2 * s12).finished(), 1e-12));
   CHECK_THAT(lua.number("m.manipulability"), WithinAbs(l1 * l2 * std::abs(s2), 1e-12));
   CHECK_THAT(lua.number("#m.joint_positions"), WithinAbs(3, 0));
