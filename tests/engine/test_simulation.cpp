@@ -180,8 +180,8 @@ TEST_CASE("fixed-step RK4 and Runge-Kutta-Nystrom converge at fourth order to th
   CHECK(err[0] / err[1] < 20);
   CHECK(err[1] / err[2] > 10);
   CHECK(err[1] > 1e-8);  // well above the reference's own error (2e-10): the ratios are the methods'
-  // Without error control the fixed step is the whole story: an open-loop swing sampled at 20 Hz
-  // loses 1e-6 at 1 ms (docs/performance.md), where RK Merson at accuracy 1e-8 is held to 1e-7.
+  // Without error control the fixed step is the whole story: this swing under a torque held at
+  // 20 Hz ends about 2e-6 off at 1 ms steps (RK Merson at its default accuracy: ~5e-7).
   CHECK(err[0] < 1e-5);
 }
 
