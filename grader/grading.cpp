@@ -3,15 +3,11 @@
 
 #include <fcntl.h>
 #include <poll.h>
-#include <sched.h>
 #include <signal.h>
-#include <sys/mman.h>
-#include <sys/prctl.h>
 #include <sys/wait.h>
 #include <unistd.h>
 
 #include <algorithm>
-#include <atomic>
 #include <chrono>
 #include <cmath>
 #include <cstdio>
@@ -182,137 +178,7 @@ ReferenceProvider computeReferences(const Lab& lab, const std::string& outputDir
   return ComputedReferences{&lab, outputDirectory};
 }
 
-int defaultGradingJobs() {
-  cpu_set_t set;
-  CPU_ZERO(&set);
-  if (sched_getaffinity(0, sizeof set, &set) == 0) return std::max(1, CPU_COUNT(&set));
-  const long n = ::sysconf(_SC_NPROCESSORS_ONLN);
-  return n > 0 ? static_cast<int>(n) : 1;
-}
-
-namespace {
-
-// One experiment run to do: which run, with which solution.
-struct RunTask {
-  const RunKey* key;
-  const Solution* solution;
-};
-
-RunRecord laneDied(const RunTask& t, const std::string& why) {
-  RunRecord r;
-  r.kind = "grader error";
-  r.error = "the grading process running experiment '" + t.key->name + "' " + why;
-  return r;
-}
-
-// Runs `tasks` (each in its own forked worker, runExperiment) on `lanes` processes at once: this
-// process and lanes - 1 forked helpers, each taking the next task from a counter they share, so
-// the cores stay busy whatever the runs cost. Returns the records in the order of `tasks`; the
-// records are those of a sequential run apart from their timings.
-//
-// Who holds what (docs/grading.md): tasks are taken in order and the student's come first, so a
-// lane that has taken a reference run never takes a student run after it; and this process reads
-// the helpers' records only when its own lane is done. No student worker is therefore ever
-// forked from a process that holds a reference outcome.
-std::vector<RunRecord> runTasks(const Lab& lab, const std::vector<RunTask>& tasks, const RunOptions& options,
-                                int lanes, int& lanesUsed) {
-  std::vector<RunRecord> records(tasks.size());
-  lanes = std::max(1, std::min<int>(lanes, static_cast<int>(tasks.size())));
-  lanesUsed = 1;
-  if (lanes == 1) {
-    for (std::size_t i = 0; i < tasks.size(); ++i)
-      records[i] = runExperiment(lab, *tasks[i].key, *tasks[i].solution, options);
-    return records;
-  }
-
-  using Counter = std::atomic<std::size_t>;
-  static_assert(Counter::is_always_lock_free, "the task counter is shared between processes");
-  void* shared = ::mmap(nullptr, sizeof(Counter), PROT_READ | PROT_WRITE, MAP_SHARED | MAP_ANONYMOUS, -1, 0);
-  if (shared == MAP_FAILED) {  // no shared counter: one lane still grades correctly
-    for (std::size_t i = 0; i < tasks.size(); ++i)
-      records[i] = runExperiment(lab, *tasks[i].key, *tasks[i].solution, options);
-    return records;
-  }
-  Counter* next = new (shared) Counter(0);
-
-  struct Helper {
-    pid_t pid;
-    int fd;
-  };
-  std::vector<Helper> helpers;
-  const pid_t parent = ::getpid();
-  for (int h = 1; h < lanes; ++h) {
-    int fds[2];
-    if (::pipe2(fds, O_CLOEXEC) != 0) break;  // fewer lanes, same results
-    std::cout.flush();
-    std::cerr.flush();
-    std::fflush(nullptr);
-    const pid_t pid = ::fork();
-    if (pid < 0) {
-      ::close(fds[0]);
-      ::close(fds[1]);
-      break;
-    }
-    if (pid == 0) {
-      // A helper lane: runs tasks until none are left, then sends {"task": record} back.
-      ::close(fds[0]);
-      for (const Helper& o : helpers) ::close(o.fd);
-      ::prctl(PR_SET_PDEATHSIG, SIGKILL);  // the grader died: so does its helper (and its worker)
-      if (::getppid() != parent) std::_Exit(1);
-      Json done = Json::object();
-      for (std::size_t i; (i = next->fetch_add(1)) < tasks.size();)
-        done[std::to_string(i)] = runExperiment(lab, *tasks[i].key, *tasks[i].solution, options).toJson();
-      writeAll(fds[1], dumpJson(done));
-      std::_Exit(0);
-    }
-    ::close(fds[1]);
-    helpers.push_back(Helper{pid, fds[0]});
-  }
-  lanesUsed = 1 + static_cast<int>(helpers.size());
-
-  std::vector<bool> mine(tasks.size(), false);
-  for (std::size_t i; (i = next->fetch_add(1)) < tasks.size();) {
-    records[i] = runExperiment(lab, *tasks[i].key, *tasks[i].solution, options);
-    mine[i] = true;
-  }
-
-  // Our lane is done: every student run has been forked. Collect the helpers' records.
-  std::vector<bool> got = mine;
-  for (const Helper& h : helpers) {
-    std::string data;
-    char buf[65536];
-    for (;;) {
-      const ssize_t n = ::read(h.fd, buf, sizeof buf);
-      if (n > 0) {
-        data.append(buf, static_cast<std::size_t>(n));
-      } else if (n < 0 && errno == EINTR) {
-        continue;
-      } else {
-        break;
-      }
-    }
-    ::close(h.fd);
-    int status = 0;
-    while (::waitpid(h.pid, &status, 0) < 0 && errno == EINTR) {
-    }
-    const Json j = Json::parse(data, nullptr, false);
-    if (!j.is_object()) continue;
-    for (auto it = j.begin(); it != j.end(); ++it) {
-      const std::size_t i = std::stoul(it.key());
-      if (i < tasks.size() && !got[i]) {
-        records[i] = RunRecord::fromJson(it.value());
-        got[i] = true;
-      }
-    }
-  }
-  next->~Counter();
-  ::munmap(shared, sizeof(Counter));
-  for (std::size_t i = 0; i < tasks.size(); ++i)
-    if (!got[i]) records[i] = laneDied(tasks[i], "stopped without an answer");
-  return records;
-}
-
-}  // namespace
+int defaultGradingJobs() { return defaultJobs(); }
 
 GradeReport ungradedReport(const Lab& lab, const std::string& submission, const std::string& reason) {
   GradeReport r;
@@ -371,11 +237,11 @@ GradeReport gradeSubmission(const Lab& lab, const Solution& solution, const Refe
   const bool runReferencesHere = computed && computed->lab == &lab && !referenceRuns.empty() &&
                                  computed->solution(referenceSolution, missing);
   std::vector<RunTask> tasks;
-  for (const RunKey* k : studentRuns) tasks.push_back(RunTask{k, &solution});
+  for (const RunKey* k : studentRuns) tasks.push_back(RunTask{k, &solution, &o});
   if (runReferencesHere)
-    for (const RunKey* k : referenceRuns) tasks.push_back(RunTask{k, &referenceSolution});
+    for (const RunKey* k : referenceRuns) tasks.push_back(RunTask{k, &referenceSolution, &o});
   int lanes = 1;
-  const std::vector<RunRecord> records = runTasks(lab, tasks, o, jobs > 0 ? jobs : defaultGradingJobs(), lanes);
+  const std::vector<RunRecord> records = runConcurrently(lab, tasks, jobs, &lanes);
 
   std::map<std::string, RunRecord> runs, refs;
   for (std::size_t i = 0; i < studentRuns.size(); ++i) runs[studentRuns[i]->key()] = records[i];

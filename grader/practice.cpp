@@ -108,27 +108,41 @@ int practiceRun(const Lab& lab, const PracticeOptions& options, std::ostream& ou
       hiddenPoints += lab.checks[i].points;
     }
   }
-  // On a terminal, say which experiment is running (the table needs them all first).
+  // The reference's runs that the visible checks read, when the solution is not the reference.
+  std::vector<RunKey> refKeys;
+  if (!solution.reference && haveReference)
+    for (int i : visible)
+      if (lab.checks[static_cast<std::size_t>(i)].usesReference) refKeys.push_back(lab.runOf(lab.checks[static_cast<std::size_t>(i)]));
+  RunOptions rr;  // the reference draws nothing: the plots are the student's
+  rr.outputDirectory = outDir;
+
+  // Each distinct run once, the solution's first and the reference's after them, `jobs` at a
+  // time (runConcurrently: the same records as one after the other).
+  auto distinct = [](const std::vector<RunKey>& ks) {
+    std::vector<const RunKey*> d;
+    std::set<std::string> seen;
+    for (const RunKey& k : ks)
+      if (seen.insert(k.key()).second) d.push_back(&k);
+    return d;
+  };
+  const std::vector<const RunKey*> runKeys = distinct(keys), referenceKeys = distinct(refKeys);
+  // On a terminal, say which experiment is starting (the table needs them all first).
   const bool tty = isatty(STDERR_FILENO);
   if (tty)
-    ro.onRun = [](const RunKey& k, std::size_t i, std::size_t n) {
+    ro.onRun = [n = runKeys.size()](const RunKey& k, std::size_t i, std::size_t) {
       std::fprintf(stderr, "\r  running %s (%zu/%zu) ...\033[K", k.name.c_str(), i + 1, n);
       std::fflush(stderr);
     };
-  const auto runs = runAll(lab, keys, solution, ro);
+  std::vector<RunTask> tasks;
+  for (const RunKey* k : runKeys) tasks.push_back(RunTask{k, &solution, &ro});
+  for (const RunKey* k : referenceKeys) tasks.push_back(RunTask{k, &reference, &rr});
+  const std::vector<RunRecord> records = runConcurrently(lab, tasks, options.jobs);
   if (tty) std::fprintf(stderr, "\r\033[K");
 
-  std::map<std::string, RunRecord> refs;
-  if (solution.reference) {
-    refs = runs;  // the reference ran already: same sandbox, same result
-  } else if (haveReference) {
-    std::vector<RunKey> refKeys;
-    for (int i : visible)
-      if (lab.checks[static_cast<std::size_t>(i)].usesReference) refKeys.push_back(lab.runOf(lab.checks[static_cast<std::size_t>(i)]));
-    RunOptions rr;  // the reference draws nothing: the plots are the student's
-    rr.outputDirectory = outDir;
-    refs = runAll(lab, refKeys, reference, rr);
-  }
+  std::map<std::string, RunRecord> runs, refs;
+  for (std::size_t i = 0; i < runKeys.size(); ++i) runs[runKeys[i]->key()] = records[i];
+  for (std::size_t i = 0; i < referenceKeys.size(); ++i) refs[referenceKeys[i]->key()] = records[runKeys.size() + i];
+  if (solution.reference) refs = runs;  // the reference ran already: same sandbox, same result
 
   // The table: one row per experiment.
   std::vector<std::vector<std::string>> rows;

@@ -14,6 +14,7 @@ struct PracticeOptions {
   std::string solution;         // --solution FILE; empty: the lab's reference solution
   std::string outputDirectory;  // --out DIR; empty: out/<lab id>
   bool colour = false;
+  int jobs = 0;                 // runs at a time (0: one per core, defaultJobs()); same output for any
 };
 
 /// Runs the practice run, printing to `out` (and problems to `err`). Returns the exit code:

@@ -1,11 +1,22 @@
 // Experiment runs in forked workers, and judging checks from their outcomes (see runner.hpp).
 #include "grader/runner.hpp"
 
+#include <fcntl.h>
+#include <sched.h>
+#include <sys/mman.h>
+#include <sys/prctl.h>
+#include <sys/wait.h>
+#include <unistd.h>
+
+#include <algorithm>
+#include <atomic>
+#include <cerrno>
 #include <cmath>
 #include <csignal>
 #include <cstdio>
 #include <cstring>
 #include <iostream>
+#include <new>
 
 #include "grader/student_state.hpp"
 #include "grader/worker.hpp"
@@ -316,6 +327,129 @@ std::map<std::string, RunRecord> runAll(const Lab& lab, const std::vector<RunKey
     out[distinct[i]->key()] = runExperiment(lab, *distinct[i], solution, options);
   }
   return out;
+}
+
+int defaultJobs() {
+  cpu_set_t set;
+  CPU_ZERO(&set);
+  if (sched_getaffinity(0, sizeof set, &set) == 0) return std::max(1, CPU_COUNT(&set));
+  const long n = ::sysconf(_SC_NPROCESSORS_ONLN);
+  return n > 0 ? static_cast<int>(n) : 1;
+}
+
+namespace {
+
+bool writeAllTo(int fd, const std::string& s) {
+  std::size_t done = 0;
+  while (done < s.size()) {
+    const ssize_t n = ::write(fd, s.data() + done, s.size() - done);
+    if (n < 0) {
+      if (errno == EINTR) continue;
+      return false;
+    }
+    done += static_cast<std::size_t>(n);
+  }
+  return true;
+}
+
+RunRecord runTask(const Lab& lab, const RunTask& t, std::size_t index, std::size_t count) {
+  if (t.options->onRun) t.options->onRun(*t.key, index, count);
+  return runExperiment(lab, *t.key, *t.solution, *t.options);
+}
+
+}  // namespace
+
+std::vector<RunRecord> runConcurrently(const Lab& lab, const std::vector<RunTask>& tasks, int jobs, int* lanesUsed) {
+  std::vector<RunRecord> records(tasks.size());
+  const int lanes = std::max(1, std::min<int>(jobs > 0 ? jobs : defaultJobs(), static_cast<int>(tasks.size())));
+  if (lanesUsed) *lanesUsed = 1;
+  auto sequential = [&] {
+    for (std::size_t i = 0; i < tasks.size(); ++i) records[i] = runTask(lab, tasks[i], i, tasks.size());
+    return records;
+  };
+  if (lanes == 1) return sequential();
+
+  using Counter = std::atomic<std::size_t>;
+  static_assert(Counter::is_always_lock_free, "the task counter is shared between processes");
+  void* shared = ::mmap(nullptr, sizeof(Counter), PROT_READ | PROT_WRITE, MAP_SHARED | MAP_ANONYMOUS, -1, 0);
+  if (shared == MAP_FAILED) return sequential();  // one lane gives the same records
+  Counter* next = new (shared) Counter(0);
+
+  struct Helper {
+    pid_t pid;
+    int fd;
+  };
+  std::vector<Helper> helpers;
+  const pid_t parent = ::getpid();
+  for (int h = 1; h < lanes; ++h) {
+    int fds[2];
+    if (::pipe2(fds, O_CLOEXEC) != 0) break;  // fewer lanes, same records
+    std::cout.flush();
+    std::cerr.flush();
+    std::fflush(nullptr);
+    const pid_t pid = ::fork();
+    if (pid < 0) {
+      ::close(fds[0]);
+      ::close(fds[1]);
+      break;
+    }
+    if (pid == 0) {
+      // A helper lane: runs tasks until none are left, then sends {"<task index>": record}.
+      ::close(fds[0]);
+      for (const Helper& o : helpers) ::close(o.fd);
+      ::prctl(PR_SET_PDEATHSIG, SIGKILL);  // the grader died: so does its helper (and its worker)
+      if (::getppid() != parent) std::_Exit(1);
+      Json done = Json::object();
+      for (std::size_t i; (i = next->fetch_add(1)) < tasks.size();)
+        done[std::to_string(i)] = runTask(lab, tasks[i], i, tasks.size()).toJson();
+      writeAllTo(fds[1], dumpJson(done));
+      std::_Exit(0);
+    }
+    ::close(fds[1]);
+    helpers.push_back(Helper{pid, fds[0]});
+  }
+  if (lanesUsed) *lanesUsed = 1 + static_cast<int>(helpers.size());
+
+  std::vector<bool> got(tasks.size(), false);
+  for (std::size_t i; (i = next->fetch_add(1)) < tasks.size();) {
+    records[i] = runTask(lab, tasks[i], i, tasks.size());
+    got[i] = true;
+  }
+
+  // Our lane is done, so every run before the last one taken has been started: only now the
+  // helpers' records (which may hold reference outcomes) come into this process.
+  for (const Helper& h : helpers) {
+    std::string data;
+    char buf[65536];
+    for (;;) {
+      const ssize_t n = ::read(h.fd, buf, sizeof buf);
+      if (n > 0)
+        data.append(buf, static_cast<std::size_t>(n));
+      else if (!(n < 0 && errno == EINTR))
+        break;
+    }
+    ::close(h.fd);
+    int status = 0;
+    while (::waitpid(h.pid, &status, 0) < 0 && errno == EINTR) {
+    }
+    const Json j = Json::parse(data, nullptr, false);
+    if (!j.is_object()) continue;
+    for (auto it = j.begin(); it != j.end(); ++it) {
+      const std::size_t i = std::stoul(it.key());
+      if (i < tasks.size() && !got[i]) {
+        records[i] = RunRecord::fromJson(it.value());
+        got[i] = true;
+      }
+    }
+  }
+  next->~Counter();
+  ::munmap(shared, sizeof(Counter));
+  for (std::size_t i = 0; i < tasks.size(); ++i)
+    if (!got[i]) {
+      records[i].kind = "grader error";
+      records[i].error = "the process running experiment '" + tasks[i].key->name + "' stopped without an answer";
+    }
+  return records;
 }
 
 namespace {

@@ -55,6 +55,27 @@ RunRecord runExperiment(const Lab& lab, const RunKey& key, const Solution& solut
 std::map<std::string, RunRecord> runAll(const Lab& lab, const std::vector<RunKey>& keys,
                                         const Solution& solution, const RunOptions& options);
 
+/// One run to do: which run, with which solution, under which options (all outlive the call).
+struct RunTask {
+  const RunKey* key;
+  const Solution* solution;
+  const RunOptions* options;
+};
+
+/// The cores this process may run on (sched_getaffinity), at least 1: the default `jobs`.
+int defaultJobs();
+
+/// Runs `tasks`, each in its own worker (runExperiment), `jobs` at a time (0: defaultJobs(); at
+/// most one per task): this process and jobs - 1 forked helper processes ("lanes") each take the
+/// next task from a counter they share. Returns the records in the order of `tasks`: the same as
+/// running them one after the other, apart from timings. `lanesUsed`: the lanes started.
+/// Who holds what: tasks are taken in order, and this process takes in the helpers' records only
+/// once its own lane is done; so when every reference run comes after every student run in
+/// `tasks`, no student worker is forked from a process that holds a reference outcome.
+/// onRun is called in the lane that takes the task. Never throws for anything a run does.
+std::vector<RunRecord> runConcurrently(const Lab& lab, const std::vector<RunTask>& tasks, int jobs,
+                                       int* lanesUsed = nullptr);
+
 /// A judged check.
 struct CheckVerdict {
   int index = 0;                 // into lab.checks
