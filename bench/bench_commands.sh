@@ -1,6 +1,7 @@
 #!/usr/bin/env bash
 # bench_commands.sh: what the osclab command costs end to end (docs/performance.md, issue 7).
-#   - grading one submission of lab 03 (the reference solution), best of 3;
+#   - grading one submission of lab 03 (the reference solution), best of 3; and the same on one
+#     core (`taskset -c 0`: the grader then uses one lane, as with --jobs 1), best of 3;
 #   - a class of 4 copies of it in a folder (one subfolder per student) with --jobs 1 and 2;
 #   - `osclab --version` start-up, median of 20 runs: the command users run (the front end, which
 #     answers alone), and beside it `osclab-core --version`, the full program's start-up (Simbody,
@@ -34,6 +35,8 @@ row() { awk -v what="$1" '{ printf "%-46s %10.3f %10.3f\n", what, $1, $2 }' <<<"
 echo "bench_commands: $("$osclab" --version), $(nproc) cores, load $(cut -d' ' -f1-3 /proc/loadavg)"
 printf "%-46s %10s %10s\n" "command" "wall s" "CPU s"
 row "grade lab 03, one submission (best of 3)" - "$(best 3 "$osclab" grade "$lab" "$sol" --out "$tmp/out1" --no-progress)"
+row "grade lab 03, 1 submission, 1 core (best of 3)" - \
+  "$(best 3 taskset -c 0 "$osclab" grade "$lab" "$sol" --out "$tmp/out1" --no-progress)"
 for s in alice bob carol dave; do mkdir -p "$tmp/class/$s"; cp "$sol" "$tmp/class/$s/"; done
 for j in 1 2; do
   row "grade lab 03, class of 4, --jobs $j (best of 2)" - \
