@@ -73,6 +73,8 @@ int defaultJobs();
 /// once its own lane is done; so when every reference run comes after every student run in
 /// `tasks`, no student worker is forked from a process that holds a reference outcome.
 /// onRun is called in the lane that takes the task. Never throws for anything a run does.
+/// The helpers are fork()s of the caller: call it from a single-threaded process (worker.hpp,
+/// THREADS), as the command and the batch's grading processes are.
 std::vector<RunRecord> runConcurrently(const Lab& lab, const std::vector<RunTask>& tasks, int jobs,
                                        int* lanesUsed = nullptr);
 
