@@ -155,15 +155,20 @@ void countHook(lua_State* L, lua_Debug*) {
   I->instructions += interval;
   if (I->abort != Abort::None) raiseAbort(L, I);
   const auto now = Clock::now();
+  // One text for both limits: which one an endless loop reaches first depends on the machine's
+  // speed and load (other lanes, other jobs), and a grade's messages must not.
+  auto timeoutText = [I] {
+    char buf[64];
+    std::snprintf(buf, sizeof buf, "%.3g", I->seconds);
+    return std::string("timeout: the solution ran longer than ") + buf + " s or more than " +
+           std::to_string(I->budget) + " Lua instructions";
+  };
   if (I->instructions > I->budget) {
-    I->stop(Abort::Instructions, "timeout: the solution ran more than " +
-                                     std::to_string(I->budget) + " Lua instructions");
+    I->stop(Abort::Instructions, timeoutText());
     raiseAbort(L, I);
   }
   if (now > I->deadline) {
-    char buf[64];
-    std::snprintf(buf, sizeof buf, "%.3g", I->seconds);
-    I->stop(Abort::Timeout, std::string("timeout: the solution ran longer than ") + buf + " s");
+    I->stop(Abort::Timeout, timeoutText());
     raiseAbort(L, I);
   }
   if (interval > 1) {

@@ -170,8 +170,11 @@ TEST_CASE("only the reference runs that checks read are asked for", "[grading][r
 
 TEST_CASE("grading with one job or several gives the same report apart from timings", "[grading][jobs][determinism]") {
   auto lab = Lab::load(fixture("mini_lab.lua"));
+  // hangs.lua: an endless loop meets the wall clock or the instruction budget first depending
+  // on the machine's load, and the message is the same either way.
   for (const char* file : {"mini_solution.lua", "subs/slow_pd.lua", "subs/missing_scale.lua", "subs/crashes.lua",
-                           "subs/runtime_error.lua", "subs/wrong_type.lua", "subs/syntax_error.lua"}) {
+                           "subs/runtime_error.lua", "subs/wrong_type.lua", "subs/syntax_error.lua",
+                           "subs/hangs.lua"}) {
     INFO(file);
     const GradeReport one = grade(*lab, fixture(file), 1);
     CHECK(one.lanes == 1);
