@@ -7,10 +7,10 @@
 #     answers alone), and beside it `osclab-core --version`, the full program's start-up (Simbody,
 #     LAPACK, Lua loaded), which every other command pays once.
 # Times are wall (real) and CPU (user + sys of the command and its children), from bash's `time`.
-# Usage: bench/bench_commands.sh [BUILD_DIR]   (BUILD_DIR relative to the repository root; default build-lead).
+# Usage: bench/bench_commands.sh [BUILD_DIR]   (absolute, or relative to the repository root; default build).
 set -euo pipefail
 cd "$(dirname "$0")/.."
-build=${1:-build-lead}
+build=${1:-build}
 osclab=$build/app/osclab
 core=$build/app/osclab-core
 lab=labs/03_jacobian_transpose.lua
