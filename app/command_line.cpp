@@ -21,9 +21,10 @@ usage:
       visible checks with their points, and writes plots and CSVs to out/<lab id>/.
       Lab arguments are words after the lab (key=value reaches the script as
       osclab.args.key); put them after -- if they start with '-'.
-  osclab grade LAB.lua SUBMISSION [--json FILE] [--junit FILE] [--out DIR]
-      Grades a solution file (or a folder holding one) on every check, hidden ones included;
-      --json writes Gradescope's results.json, --junit JUnit XML.
+  osclab grade LAB.lua SUBMISSION [--json FILE] [--junit FILE] [--out DIR] [--jobs N]
+      Grades a solution file (or a folder holding one) on every check, hidden ones included,
+      N runs at a time (default: one per core); --json writes Gradescope's results.json,
+      --junit JUnit XML.
   osclab grade LAB.lua FOLDER --gradebook grades.csv [--jobs N]
       Grades each submission in FOLDER (each subfolder, and each .lua file, is one student),
       N at a time, and writes one gradebook row per student.
@@ -123,7 +124,10 @@ ParsedCommandLine parseGrade(int argc, char** argv) {
   app.add_option("--junit", c.junit, "Write JUnit XML to FILE");
   app.add_option("--out", c.out, "Folder for the lab's output files (default out/<lab id>)");
   app.add_option("--gradebook", c.gradebook, "Grade every submission in SUBMISSION and write one CSV row per student");
-  app.add_option("--jobs,-j", c.jobs, "Submissions graded at the same time (with --gradebook)")->check(CLI::Range(1, 256));
+  app.add_option("--jobs,-j", c.jobs,
+                 "With --gradebook: submissions graded at the same time (default 1); otherwise the "
+                 "submission's runs done at the same time (default: one per core)")
+      ->check(CLI::Range(1, 256));
   app.add_flag("--no-progress", c.noProgress, "No progress bar or lines on stderr");
   if (auto code = parseSubcommand(app, argc, argv, "osclab grade")) return answered(*code);
   return {c, kDone};

@@ -25,10 +25,10 @@ struct PracticeCommand {
   std::vector<std::string> labArgs;
 };
 
-/// `osclab grade LAB.lua SUBMISSION [--json FILE] [--junit FILE] [--out DIR] [--gradebook CSV --jobs N]`
+/// `osclab grade LAB.lua SUBMISSION [--json FILE] [--junit FILE] [--out DIR] [--gradebook CSV] [--jobs N]`
 struct GradeCommand {
   std::string lab, submission, json, junit, gradebook, out;
-  int jobs = 1;
+  int jobs = 0;  // 0: not given (a class: 1 submission at a time; one submission: one run per core)
   bool noProgress = false;
 };
 

@@ -4,7 +4,7 @@
 // the same arguments; the command line is parsed by the same code here (command_line.cpp).
 //
 //   osclab LAB.lua [--solution FILE] [--out DIR] [lab arguments]
-//   osclab grade LAB.lua SUBMISSION [--json FILE] [--junit FILE] [--out DIR]
+//   osclab grade LAB.lua SUBMISSION [--json FILE] [--junit FILE] [--out DIR] [--jobs N]
 //   osclab grade LAB.lua FOLDER --gradebook grades.csv [--jobs N]
 //   osclab gradescope LAB.lua [-o autograder.zip]
 //   osclab new-lab NAME [--dir DIR] [--title TITLE]
@@ -87,7 +87,7 @@ int run(const GradeCommand& c) {
                                             std::string(fs::exists(c.submission, ec) ? "a file" : "nothing") + " at '" +
                                             c.submission + "'");
     BatchOptions b;
-    b.jobs = c.jobs;
+    b.jobs = c.jobs > 0 ? c.jobs : 1;
     b.gradebook = c.gradebook;
     b.outputDirectory = outDir;
     b.progress = !c.noProgress;
@@ -114,7 +114,7 @@ int run(const GradeCommand& c) {
   }
   if (!file.empty()) {
     Solution s{file, fs::path(file).filename().string(), false};
-    report = gradeSubmission(*lab, s, computeReferences(*lab, outDir), outDir);
+    report = gradeSubmission(*lab, s, computeReferences(*lab, outDir), outDir, c.jobs);  // 0: one per core
     report.submission = displayPath(file);
     code = report.fullMarks() ? kDone : kChecksFailed;
   }

@@ -43,7 +43,7 @@ return osclab.lab{
   checks = {
     { name = "settles at the set point", experiment = "set_point", points = 3, tolerance = 1e-3,
       message = "q should end within 1e-3 rad of q_d",
-      check = function(out, ref, c)
+      check = function(out, _, c)  -- `_`: this check does not read the reference's outcome (no reference run)
         return osclab.expect.at_most(out.result.final_error, c.tolerance, "final error [rad]")
       end },
     { name = "same final pose as the reference", experiment = "set_point", points = 1, tolerance = 1e-6,
@@ -57,7 +57,7 @@ return osclab.lab{
       -- this pose), so the stiffer Kp = 400 keeps the steady-state error near 1e-2 rad.
       params = { target = { -0.4, 1.2 }, q0 = { 0, 0 }, payload = 0.2, kp = 400 },
       message = "q should end within 2e-2 rad of q_d with an unmodelled 0.2 kg payload and Kp = 400",
-      check = function(out, ref, c)
+      check = function(out, _, c)
         return osclab.expect.at_most(out.result.final_error, c.tolerance, "final error [rad]")
       end },
   },

@@ -138,6 +138,28 @@ TEST_CASE("osclab grade: report, exit code, results.json and JUnit files", "[app
   CHECK_THAT(failure["output"].get<std::string>(), Contains("lab.lua:1: broken on purpose"));
 }
 
+TEST_CASE("osclab grade --jobs N grades one submission on N lanes with the same results", "[app][grade]") {
+  TempDir dir;
+  std::string json[3];
+  for (int jobs : {1, 2, 0}) {  // 0: no --jobs, one lane per core
+    const std::string out = dir / ("r" + std::to_string(jobs) + ".json");
+    Result r = runOsclab("grade " + fixture("mini_lab.lua") + " " + fixture("subs/missing_scale.lua") + " --json " + out +
+                         (jobs ? " --jobs " + std::to_string(jobs) : std::string()));
+    INFO(r.out << r.err);
+    CHECK(r.code == 1);
+    CHECK_THAT(r.out, Contains("score: 7/10"));
+    auto j = nlohmann::json::parse(readText(out));
+    j.erase("execution_time");
+    for (auto& t : j["tests"]) t.erase("execution_time");
+    json[jobs] = j.dump();
+  }
+  CHECK(json[1] == json[2]);
+  CHECK(json[1] == json[0]);
+  Result bad = runOsclab("grade " + fixture("mini_lab.lua") + " " + fixture("mini_solution.lua") + " --jobs 0");
+  CHECK(bad.code == 2);
+  CHECK_THAT(bad.err, Contains("--jobs"));
+}
+
 TEST_CASE("osclab grade --gradebook grades a folder and prints plain progress lines when not a TTY", "[app][grade]") {
   TempDir dir;
   writeText(dir / "class/ann/a.lua", readText(fixture("mini_solution.lua")));
