@@ -76,9 +76,15 @@ void newMetatable(lua_State* L, const TypeInfo& type) {
   luaL_newmetatable(L, type.key);  // sets __name = key; we want the short name in messages
   lua_pushstring(L, type.name);
   lua_setfield(L, -2, "__name");
+  // Also under the TypeInfo's address: every vector, matrix and context access checks its
+  // argument's metatable, and a light-userdata key skips hashing the name each time.
+  lua_pushvalue(L, -1);
+  lua_rawsetp(L, LUA_REGISTRYINDEX, &type);
 }
 
 void pushMetatable(lua_State* L, const TypeInfo& type) {
+  if (lua_rawgetp(L, LUA_REGISTRYINDEX, &type) != LUA_TNIL) return;
+  lua_pop(L, 1);  // not made by newMetatable (nil unless someone used luaL_newmetatable)
   lua_pushstring(L, type.key);
   lua_rawget(L, LUA_REGISTRYINDEX);
 }
