@@ -35,12 +35,12 @@ void requireVector(const Vec& v, int n, const char* option) {
   if (!v.allFinite()) throw std::invalid_argument(cat("simulate: option '", option, "' must be finite"));
 }
 
-/// Advances the plant over one control period [t_k, t_k+1]. The held inputs (joint torques, the
-/// disturbance) live in the state's discrete variables: write them into inputs(), then advance().
 /// The fixed-step methods' step when no maxStepSize is given: the control period, but at most
 /// 1 ms (slow control rates are substepped, so the accuracy does not depend on the rate).
 constexpr double kFixedMaxStep = 1e-3;
 
+/// Advances the plant over one control period [t_k, t_k+1]. The held inputs (joint torques, the
+/// disturbance) live in the state's discrete variables: write them into inputs(), then advance().
 class PlantStepper {
  public:
   virtual ~PlantStepper() = default;
@@ -182,8 +182,9 @@ int substepsOf(double period, double maxStep) {
 ///   k4 = dt/2 f(t0 + dt, q + L, u + 2 k3)
 ///   q(t0 + dt) = q + dt (u + (k1 + k2 + k3) / 3),   u(t0 + dt) = u + (k1 + 2 k2 + 2 k3 + k4) / 3.
 /// Four evaluations of Simbody's forward dynamics like RK4, but k2 and k3 share their positions,
-/// so k3 re-realizes only Velocity onward: Simbody keeps the Position stage (kinematics, the
-/// articulated-body inertias are recomputed lazily only when q changes).
+/// so k3 re-realizes only Velocity onward: Simbody keeps the Position stage (kinematics, and the
+/// articulated-body inertias, which it recomputes only when q changes). About 10 % cheaper than
+/// RK4 per step (docs/performance.md); the same O(dt^4) accuracy (tests/engine).
 class RungeKuttaNystrom4 {
  public:
   explicit RungeKuttaNystrom4(const SimbodySystem& sys) : sys_(sys) {}
