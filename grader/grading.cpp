@@ -15,7 +15,6 @@
 #include <filesystem>
 #include <fstream>
 #include <iostream>
-#include <set>
 #include <sstream>
 
 #include "engine/recording.hpp"
@@ -223,14 +222,7 @@ GradeReport gradeSubmission(const Lab& lab, const Solution& solution, const Refe
 
   // Each distinct run once: the student's first, then the reference's that checks read, when
   // this process computes them (computeReferences with a reference solution that exists).
-  auto distinct = [](const std::vector<RunKey>& keys) {
-    std::vector<const RunKey*> out;
-    std::set<std::string> seen;
-    for (const RunKey& k : keys)
-      if (seen.insert(k.key()).second) out.push_back(&k);
-    return out;
-  };
-  const std::vector<const RunKey*> studentRuns = distinct(studentKeys), referenceRuns = distinct(referenceKeys);
+  const std::vector<const RunKey*> studentRuns = distinctRuns(studentKeys), referenceRuns = distinctRuns(referenceKeys);
   const ComputedReferences* computed = references.target<ComputedReferences>();
   Solution referenceSolution;
   std::string missing;

@@ -9,7 +9,6 @@
 #include <cmath>
 #include <filesystem>
 #include <iostream>
-#include <set>
 #include <sstream>
 
 #include "grader/runner.hpp"
@@ -118,14 +117,7 @@ int practiceRun(const Lab& lab, const PracticeOptions& options, std::ostream& ou
 
   // Each distinct run once, the solution's first and the reference's after them, `jobs` at a
   // time (runConcurrently: the same records as one after the other).
-  auto distinct = [](const std::vector<RunKey>& ks) {
-    std::vector<const RunKey*> d;
-    std::set<std::string> seen;
-    for (const RunKey& k : ks)
-      if (seen.insert(k.key()).second) d.push_back(&k);
-    return d;
-  };
-  const std::vector<const RunKey*> runKeys = distinct(keys), referenceKeys = distinct(refKeys);
+  const std::vector<const RunKey*> runKeys = distinctRuns(keys), referenceKeys = distinctRuns(refKeys);
   // On a terminal, say which experiment is starting (the table needs them all first).
   const bool tty = isatty(STDERR_FILENO);
   if (tty)

@@ -17,6 +17,7 @@
 #include <cstring>
 #include <iostream>
 #include <new>
+#include <set>
 
 #include "grader/student_state.hpp"
 #include "grader/worker.hpp"
@@ -313,15 +314,18 @@ RunRecord runExperiment(const Lab& lab, const RunKey& key, const Solution& solut
   return r;
 }
 
+std::vector<const RunKey*> distinctRuns(const std::vector<RunKey>& keys) {
+  std::vector<const RunKey*> out;
+  std::set<std::string> seen;
+  for (const RunKey& k : keys)
+    if (seen.insert(k.key()).second) out.push_back(&k);
+  return out;
+}
+
 std::map<std::string, RunRecord> runAll(const Lab& lab, const std::vector<RunKey>& keys,
                                         const Solution& solution, const RunOptions& options) {
   std::map<std::string, RunRecord> out;
-  std::vector<const RunKey*> distinct;
-  for (const RunKey& k : keys) {
-    bool seen = false;
-    for (const RunKey* d : distinct) seen = seen || d->key() == k.key();
-    if (!seen) distinct.push_back(&k);
-  }
+  const std::vector<const RunKey*> distinct = distinctRuns(keys);
   for (std::size_t i = 0; i < distinct.size(); ++i) {
     if (options.onRun) options.onRun(*distinct[i], i, distinct.size());
     out[distinct[i]->key()] = runExperiment(lab, *distinct[i], solution, options);

@@ -51,6 +51,9 @@ struct RunRecord {
 /// solution or the lab's experiment does.
 RunRecord runExperiment(const Lab& lab, const RunKey& key, const Solution& solution, const RunOptions& options);
 
+/// The keys with the same RunKey::key() as an earlier one left out, in order (pointers into keys).
+std::vector<const RunKey*> distinctRuns(const std::vector<RunKey>& keys);
+
 /// Runs each distinct key once (in order), returning records by RunKey::key().
 std::map<std::string, RunRecord> runAll(const Lab& lab, const std::vector<RunKey>& keys,
                                         const Solution& solution, const RunOptions& options);
