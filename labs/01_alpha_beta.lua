@@ -12,14 +12,6 @@ local plant = osclab.spring_mass_damper(PLANT)
 
 local RATE = 1000      -- control rate [Hz]
 
---- Passes when every expectation passes. Each argument is a packed {ok, detail} pair, e.g.
---- {osclab.expect.completed(r)}: a call inside an argument list would keep only its first value.
-local function all_of(...)
-  local pairs_, args = { ... }, {}
-  for i, pair in ipairs(pairs_) do args[2 * i - 1], args[2 * i] = pair[1], pair[2] end
-  return osclab.expect.all(table.unpack(args, 1, 2 * #pairs_))
-end
-
 -- ---- Theory ------------------------------------------------------------------------------------
 
 --- e(t) of e'' + kv e' + kp e = 0 from e(0) = e0, e'(0) = ed0, for any kp > 0, kv >= 0
@@ -174,12 +166,7 @@ end
 
 local VISIBLE = { x0 = 0.0, target = 1.0, kp = 64, kv = 16, duration = 3.0 }
 
-local function params(extra)
-  local t = {}
-  for k, v in pairs(VISIBLE) do t[k] = v end
-  for k, v in pairs(extra or {}) do t[k] = v end
-  return t
-end
+local function params(extra) return osclab.labkit.merge(VISIBLE, extra) end
 
 return osclab.lab{
   id       = "01_alpha_beta",
@@ -224,7 +211,7 @@ return osclab.lab{
       tolerance = 2e-3,
       message = "with the exact model and the feed-forward xdd_d, |x_d - x| should stay below 2 mm",
       check = function(out, _, c)
-        return all_of({ osclab.expect.completed(out.result) },
+        return osclab.expect.all({ osclab.expect.completed(out.result) },
           { osclab.expect.at_most(out.result.max_error, c.tolerance, "max |x_d - x| [m]") })
       end },
     { name = "wrong spring: steady-state error m_hat kp e = (q - q_hat) x^3", experiment = "wrong_models",
@@ -255,7 +242,7 @@ return osclab.lab{
           expectations[i] = { osclab.expect.near(out.errors[i], out.predicted[i], c.tolerance,
                                                  string.format("steady-state error at kp = %g [m]", kp)) }
         end
-        return all_of(table.unpack(expectations))
+        return osclab.expect.all(table.unpack(expectations))
       end },
   },
 

@@ -11,14 +11,6 @@ local G = 9.81
 local arm = osclab.two_link_arm{ l1 = L1, l2 = L2, m1 = M1, m2 = M2 }
 local RATE = 1000
 
---- Passes when every expectation passes. Each argument is a packed {ok, detail} pair, e.g.
---- {osclab.expect.completed(r)}: a call inside an argument list would keep only its first value.
-local function all_of(...)
-  local pairs_, args = { ... }, {}
-  for i, pair in ipairs(pairs_) do args[2 * i - 1], args[2 * i] = pair[1], pair[2] end
-  return osclab.expect.all(table.unpack(args, 1, 2 * #pairs_))
-end
-
 -- ---- Theory: the two-link closed forms (uniform rods: lc = l/2, I = m l^2 / 12) ------------
 
 --- M(q) of the two-link arm for link masses m1, m2 (and inertias i1, i2 about the centres).
@@ -123,9 +115,7 @@ end
 
 local GAINS = { kp = { 100, 64 }, kv = { 20, 16 } }
 local function params(extra)
-  local t = { kp = GAINS.kp, kv = GAINS.kv, payload = 0, forearm_scale = 1 }
-  for k, v in pairs(extra) do t[k] = v end
-  return t
+  return osclab.labkit.merge({ kp = GAINS.kp, kv = GAINS.kv, payload = 0, forearm_scale = 1 }, extra)
 end
 
 local function closed_form_check(out, _, c)
@@ -189,7 +179,7 @@ return osclab.lab{
       tolerance = 2e-3,
       message = "with the exact model ||q_d - q|| should stay below 2 mrad during the move",
       check = function(out, _, c)
-        return all_of({ osclab.expect.completed(out.result) },
+        return osclab.expect.all({ osclab.expect.completed(out.result) },
           { osclab.expect.at_most(out.result.max_error, c.tolerance, "max ||q_d - q|| [rad]") })
       end },
     { name = "exact model: tracks a move elsewhere", experiment = "tracking", points = 1,
@@ -197,7 +187,7 @@ return osclab.lab{
       params = { q0 = { 1.2, -0.4 }, target = { -0.3, -2.1 }, move_time = 0.9, kp = { 144, 100 }, kv = { 24, 20 } },
       message = "with the exact model ||q_d - q|| should stay below 2 mrad during the move",
       check = function(out, _, c)
-        return all_of({ osclab.expect.completed(out.result) },
+        return osclab.expect.all({ osclab.expect.completed(out.result) },
           { osclab.expect.at_most(out.result.max_error, c.tolerance, "max ||q_d - q|| [rad]") })
       end },
     { name = "wrong model: steady-state error Kp^-1 M_hat^-1 (g - g_hat)", experiment = "model_mismatch",

@@ -12,19 +12,12 @@ local G = 9.81
 local arm = osclab.two_link_arm{ l1 = L1, l2 = L2 }                     -- uniform 1 kg rods
 local flat_arm = osclab.two_link_arm{ l1 = L1, l2 = L2, gravity = vec{ 0, 0, 0 },
                                       name = "two-link arm on a table" }  -- example 4.2.1: no gravity
+local kit = osclab.labkit
 local RATE = 1000
 -- Every run is a closed loop sampled at 1 kHz: the fixed-step Runge-Kutta-Nystrom integrator
 -- (internal step 1 ms) agrees with the error-controlled default to 1e-8 there and is faster
 -- (docs/performance.md).
 local INTEGRATOR = "runge_kutta_nystrom4"
-
---- Passes when every expectation passes. Each argument is a packed {ok, detail} pair, e.g.
---- {osclab.expect.completed(r)}: a call inside an argument list would keep only its first value.
-local function all_of(...)
-  local pairs_, args = { ... }, {}
-  for i, pair in ipairs(pairs_) do args[2 * i - 1], args[2 * i] = pair[1], pair[2] end
-  return osclab.expect.all(table.unpack(args, 1, 2 * #pairs_))
-end
 
 -- ---- Theory: the two-link closed forms -------------------------------------------------------
 
@@ -40,21 +33,7 @@ local function gravity(q)
   return vec{ (0.5 + 1.0) * G * c1 + 0.5 * G * c12, 0.5 * G * c12 }
 end
 
---- Elbow-positive inverse kinematics of the two-link arm (theory.md).
-local function ik(x, y)
-  local c2 = (x * x + y * y - L1 * L1 - L2 * L2) / (2 * L1 * L2)
-  local q2 = math.atan(math.sqrt(1 - c2 * c2), c2)
-  local q1 = math.atan(y, x) - math.atan(L2 * math.sin(q2), L1 + L2 * math.cos(q2))
-  return { q1, q2 }
-end
-
 -- ---- Runs ------------------------------------------------------------------------------------
-
---- The tip's position at the last sample (x, y).
-local function final_x(res)
-  local x = res:channel("x")
-  return vec{ x[#x][1], x[#x][2] }
-end
 
 local function gains_of(p)
   return { stiffness = vec(p.stiffness), damping = vec(p.damping), joint_damping = vec(p.joint_damping),
@@ -71,14 +50,6 @@ local function run_jt(student, p, plant, label, trajectory)
     duration = p.duration, rate = RATE, label = label or "Jacobian transpose",
     integrator = INTEGRATOR,
   }
-end
-
---- The tip's path, every `step`-th sample, as a matrix (rows x 2): for comparing runs.
-local function tip_path(res, step)
-  local x = res:channel("x")
-  local rows = {}
-  for k = 1, #x, step do rows[#rows + 1] = { x[k][1], x[k][2] } end
-  return mat(rows)
 end
 
 -- ---- Experiments -----------------------------------------------------------------------------
@@ -153,7 +124,7 @@ local function regulation(student, p, run)
     res:plot{ "e", title = "Task error x_d - x", file = run.name .. "_error.png" }
     res:csv(run.name .. ".csv")
   end
-  return { result = res, path = tip_path(res, 10) }
+  return { result = res, path = kit.tip_path(res, 10) }
 end
 
 local function gravity_sag(student, p, run)
@@ -162,11 +133,9 @@ local function gravity_sag(student, p, run)
   -- At rest: J^T K (x_d - x) = g(q), so x_d - x = K^-1 J^-T g(q).
   local f = jacobian_closed_form(q, L1, L2):transpose():solve(gravity(q))
   local predicted = vec{ f[1] / p.stiffness[1], f[2] / p.stiffness[2] }
-  local x = final_x(res)
+  local x = kit.final_x(res)
   if run.plots then
-    local pc = {}
-    for k, v in pairs(p) do pc[k] = v end
-    pc.gravity_compensation = true
+    local pc = kit.merge(p, { gravity_compensation = true })
     local compensated = run_jt(student, pc, arm, "Jacobian transpose + g(q)")
     osclab.plot_xy{ results = { compensated, res }, target = vec(p.target),
                     title = "With and without gravity compensation", file = run.name .. "_xy.png" }
@@ -179,9 +148,7 @@ end
 --- beside the inverse Jacobian, on the same path from the same state.
 local function near_singular(student, p, run)
   local line = osclab.straight_line{ from = vec(p.from), to = vec(p.target), duration = p.move_time }
-  local pq = {}
-  for k, v in pairs(p) do pq[k] = v end
-  pq.q0 = ik(p.from[1], p.from[2])
+  local pq = kit.merge(p, { q0 = kit.two_link_ik(p.from, L1, L2) })
   local res = run_jt(student, pq, arm, nil, line)
   local qd = res:channel("qd")
   local peak_qd = 0
@@ -190,7 +157,7 @@ local function near_singular(student, p, run)
   -- the arm: the tip ends stretched out towards the target, at (l1 + l2) x_d / |x_d|.
   local to = vec(p.target)
   local stretched = to * ((L1 + L2) / to:norm())
-  local out = { result = res, peak_qd = peak_qd, final_x = final_x(res), stretched = stretched }
+  local out = { result = res, peak_qd = peak_qd, final_x = kit.final_x(res), stretched = stretched }
   if run.plots then
     -- Lab 04's controller on the same task (the engine's built-in one, plain inverse).
     local ij = osclab.simulate{
@@ -222,12 +189,7 @@ end
 
 local GAINS = { stiffness = { 300, 300 }, damping = { 25, 25 }, joint_damping = { 0.5, 0.5 },
                 gravity_compensation = true }
-local function params(extra)
-  local t = {}
-  for k, v in pairs(GAINS) do t[k] = v end
-  for k, v in pairs(extra) do t[k] = v end
-  return t
-end
+local function params(extra) return kit.merge(GAINS, extra) end
 
 local function jacobian_check(out, _, c)
   return osclab.expect.at_most(out.deviation, c.tolerance,
@@ -240,24 +202,11 @@ local function singular_y_check(out, _, c)
   return ok, detail
 end
 
---- Largest distance between two tip paths sampled alike (rows x 2 matrices), and the row.
---- A run that ended early (diverged) has fewer rows: the missing part counts as infinitely far.
-local function path_distance(a, b)
-  local na, nb = a:size(), b:size()
-  if na ~= nb then return math.huge, math.min(na, nb) end
-  local worst, at = 0, 1
-  for k = 1, na do
-    local d = math.sqrt((a[k][1] - b[k][1]) ^ 2 + (a[k][2] - b[k][2]) ^ 2)
-    if not (d <= worst) then worst, at = d, k end
-  end
-  return worst, at
-end
-
 local function regulation_check(out, ref, c)
   -- Same law, same plant: two correct solutions differ by rounding only (the run is stable, so
   -- 1e-16 differences stay far below 1e-6 m).
-  local distance, at = path_distance(out.path, ref.path)
-  return all_of(
+  local distance, at = kit.path_distance(out.path, ref.path)
+  return osclab.expect.all(
     { osclab.expect.completed(out.result) },
     { osclab.expect.at_most(out.result.final_error, c.tolerance, "final ||x_d - x|| [m]") },
     { osclab.expect.at_most(distance, 1e-6, string.format(
@@ -320,7 +269,7 @@ return osclab.lab{
       tolerance = 1e-9,
       message = "at q = (0, 0), F = (Fx, 0) must produce no torque (J^T's first column is zero) and the arm must not move; with the elbow bent the same command must move the tip to the target",
       check = function(out, _, c)
-        return all_of({ osclab.expect.completed(out.result) },
+        return osclab.expect.all({ osclab.expect.completed(out.result) },
           { osclab.expect.at_most(out.result.peak_torque, c.tolerance, "peak |tau| [N m]") },
           { osclab.expect.at_most(out.moved, c.tolerance, "largest tip displacement [m]") },
           -- Off the singular pose the same command is obeyed: with the elbow at 0.5 rad the tip
@@ -364,7 +313,7 @@ return osclab.lab{
       tolerance = 1e-2,
       message = "on a line out of reach the Jacobian transpose should stay calm (joint speeds below 4 rad/s, torques below 40 N m) and stop stretched out towards the target",
       check = function(out, _, c)
-        return all_of({ osclab.expect.completed(out.result) },
+        return osclab.expect.all({ osclab.expect.completed(out.result) },
           { osclab.expect.at_most(out.peak_qd, 4.0, "peak |qd| [rad/s]") },
           { osclab.expect.at_most(out.result.peak_torque, 40, "peak |tau| [N m]") },
           { osclab.expect.near(out.final_x, out.stretched, c.tolerance,

@@ -10,19 +10,12 @@
 local L1, L2 = 1.0, 1.0
 local TORQUE_LIMIT = 50
 local arm = osclab.two_link_arm{ l1 = L1, l2 = L2, torque_limit = TORQUE_LIMIT }
+local kit = osclab.labkit
 local RATE = 1000
 -- Every run is a closed loop sampled at 1 kHz: the fixed-step Runge-Kutta-Nystrom integrator
 -- (internal step 1 ms) agrees with the error-controlled default to 1e-8 there and is faster
 -- (docs/performance.md).
 local INTEGRATOR = "runge_kutta_nystrom4"
-
---- Passes when every expectation passes. Each argument is a packed {ok, detail} pair, e.g.
---- {osclab.expect.completed(r)}: a call inside an argument list would keep only its first value.
-local function all_of(...)
-  local pairs_, args = { ... }, {}
-  for i, pair in ipairs(pairs_) do args[2 * i - 1], args[2 * i] = pair[1], pair[2] end
-  return osclab.expect.all(table.unpack(args, 1, 2 * #pairs_))
-end
 
 -- ---- Theory ----------------------------------------------------------------------------------
 
@@ -37,14 +30,6 @@ local function damped_inverse_svd(J, lambda)
   return V * mat.diag(vec(d)) * U:transpose()
 end
 
---- Elbow-positive inverse kinematics of the two-link arm (theory.md).
-local function ik(x, y)
-  local c2 = (x * x + y * y - L1 * L1 - L2 * L2) / (2 * L1 * L2)
-  local q2 = math.atan(math.sqrt(1 - c2 * c2), c2)
-  local q1 = math.atan(y, x) - math.atan(L2 * math.sin(q2), L1 + L2 * math.cos(q2))
-  return { q1, q2 }
-end
-
 --- Quintic timing: the time at which a line of duration T has covered the fraction f.
 local function quintic_time(f, T)
   local lo, hi = 0, 1
@@ -56,12 +41,6 @@ local function quintic_time(f, T)
 end
 
 -- ---- Runs ------------------------------------------------------------------------------------
-
---- The tip's position at the last sample (x, y).
-local function final_x(res)
-  local x = res:channel("x")
-  return vec{ x[#x][1], x[#x][2] }
-end
 
 local function run_ij(student, p, lambda, trajectory, label)
   return osclab.simulate{
@@ -98,25 +77,20 @@ end
 
 local function regulation(student, p, run)
   local res = run_ij(student, p, 0, osclab.set_point{ x = vec(p.target) }, "inverse Jacobian")
-  local x = res:channel("x")
-  local rows = {}
-  for k = 1, #x, 10 do rows[#rows + 1] = { x[k][1], x[k][2] } end
   if run.plots then
     res:plot_xy{ title = "Inverse Jacobian regulation away from singular poses", target = vec(p.target),
                  file = run.name .. "_xy.png" }
     res:plot{ "e", title = "Task error x_d - x", file = run.name .. "_error.png" }
     res:csv(run.name .. ".csv")
   end
-  return { result = res, path = mat(rows) }
+  return { result = res, path = kit.tip_path(res, 10) }
 end
 
 --- The line that leaves the workspace, once with the plain inverse and once damped.
 local function singular_line(student, p, run)
   local from, to = vec(p.from), vec(p.to)
   local line = osclab.straight_line{ from = from, to = to, duration = p.move_time }
-  local pq = {}
-  for k, v in pairs(p) do pq[k] = v end
-  pq.q0 = ik(p.from[1], p.from[2])
+  local pq = kit.merge(p, { q0 = kit.two_link_ik(p.from, L1, L2) })
   local plain = run_ij(student, pq, 0, line, "plain inverse (lambda = 0)")
   local damped = run_ij(student, pq, p.lambda, line, string.format("damped (lambda = %g)", p.lambda))
 
@@ -154,16 +128,14 @@ local function singular_line(student, p, run)
     early_error = early_error, t_inside = t_inside,
     plain_peak_qd = peak(plain, "qd"), damped_peak_qd = peak(damped, "qd"),
     plain_peak_tau_cmd = peak(plain, "tau_cmd"), damped_peak_tau_cmd = peak(damped, "tau_cmd"),
-    damped_final_x = final_x(damped),
+    damped_final_x = kit.final_x(damped),
     stretched = stretched,
   }
 end
 
 local function accuracy_cost(student, p, run)
   local line = osclab.straight_line{ from = vec(p.from), to = vec(p.to), duration = p.move_time }
-  local pq = {}
-  for k, v in pairs(p) do pq[k] = v end
-  pq.q0 = ik(p.from[1], p.from[2])
+  local pq = kit.merge(p, { q0 = kit.two_link_ik(p.from, L1, L2) })
   local plain = run_ij(student, pq, 0, line, "lambda = 0")
   local damped = run_ij(student, pq, p.lambda, line, string.format("lambda = %g", p.lambda))
   if run.plots then
@@ -176,36 +148,18 @@ end
 -- ---- Parameters and checks -------------------------------------------------------------------
 
 local GAINS = { kp = { 200, 200 }, kv = { 30, 30 }, joint_damping = { 0.5, 0.5 } }
-local function params(extra)
-  local t = {}
-  for k, v in pairs(GAINS) do t[k] = v end
-  for k, v in pairs(extra) do t[k] = v end
-  return t
-end
+local function params(extra) return kit.merge(GAINS, extra) end
 
 local function damped_inverse_check(out, _, c)
   return osclab.expect.at_most(out.deviation, c.tolerance,
     "largest ||J* - V diag(s / (s^2 + lambda^2)) U^T|| / max(1, ||J*||) (worst: " .. out.worst .. ")")
 end
 
---- Largest distance between two tip paths sampled alike (rows x 2 matrices), and the row.
---- A run that ended early (diverged) has fewer rows: the missing part counts as infinitely far.
-local function path_distance(a, b)
-  local na, nb = a:size(), b:size()
-  if na ~= nb then return math.huge, math.min(na, nb) end
-  local worst, at = 0, 1
-  for k = 1, na do
-    local d = math.sqrt((a[k][1] - b[k][1]) ^ 2 + (a[k][2] - b[k][2]) ^ 2)
-    if not (d <= worst) then worst, at = d, k end
-  end
-  return worst, at
-end
-
 local function regulation_check(out, ref, c)
   -- Same law, same plant: two correct solutions differ by rounding only (the run is stable, so
   -- 1e-16 differences stay far below 1e-6 m).
-  local distance, at = path_distance(out.path, ref.path)
-  return all_of(
+  local distance, at = kit.path_distance(out.path, ref.path)
+  return osclab.expect.all(
     { osclab.expect.completed(out.result) },
     { osclab.expect.at_most(out.result.final_error, c.tolerance, "final ||x_d - x|| [m]") },
     { osclab.expect.at_most(distance, 1e-6, string.format(
@@ -213,7 +167,7 @@ local function regulation_check(out, ref, c)
 end
 
 local function blow_up_check(out, _, c)
-  return all_of(
+  return osclab.expect.all(
     { osclab.expect.at_most(out.early_error, c.tolerance,
         string.format("max ||x_d - x|| until t = %.2f s, well inside the workspace [m]", out.t_inside)) },
     { osclab.expect.at_least(out.plain_peak_tau_cmd, 1e3,
@@ -221,7 +175,7 @@ local function blow_up_check(out, _, c)
 end
 
 local function dls_check(out, _, c)
-  return all_of(
+  return osclab.expect.all(
     { osclab.expect.completed(out.damped) },
     { osclab.expect.at_most(out.damped.saturated_samples, 0, "samples at the 50 N m torque limit with damping") },
     { osclab.expect.at_most(out.damped_peak_qd, 12, "peak |qd| with damping [rad/s]") },

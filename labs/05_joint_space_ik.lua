@@ -15,17 +15,12 @@ local arm = osclab.two_link_arm{ l1 = L1, l2 = L2 }
 -- (internal step 1 ms) agrees with the error-controlled default to 1e-8 there and is faster
 -- (docs/performance.md).
 local INTEGRATOR = "runge_kutta_nystrom4"
+local kit = osclab.labkit   -- the lab helper library (docs/authoring.md)
+local draw = kit.draw
+local function ik(x, elbow_up) return kit.two_link_ik(x, L1, L2, elbow_up and "up" or "down") end
 local KP, KV = 100, 20                 -- joint computed torque (theory.md's typical values)
 
 -- ---- Lab-side closed forms (the reference the differencing statistics are measured against) ---
-
-local function ik(x, elbow_up)
-  local c2 = (x[1] ^ 2 + x[2] ^ 2 - L1 ^ 2 - L2 ^ 2) / (2 * L1 * L2)
-  c2 = math.max(-1, math.min(1, c2))
-  local s2 = math.sqrt(1 - c2 * c2)
-  if elbow_up then s2 = -s2 end
-  return vec{ math.atan(x[2], x[1]) - math.atan(L2 * s2, L1 + L2 * c2), math.atan(s2, c2) }
-end
 
 local function fk(q)
   return vec{ L1 * math.cos(q[1]) + L2 * math.cos(q[1] + q[2]), L1 * math.sin(q[1]) + L2 * math.sin(q[1] + q[2]) }
@@ -60,14 +55,6 @@ local function gaussian_source(seed)
   return function()
     return math.sqrt(-2 * math.log(uniform())) * math.cos(2 * math.pi * uniform())
   end
-end
-
---- Draws a run's plots (practice runs only). A plot that cannot be drawn does not fail the
---- experiment: the reason comes back and the summary prints it.
-local function draw(run, plots)
-  if not run.plots then return nil end
-  local ok, err = pcall(plots)
-  return not ok and tostring(err) or nil
 end
 
 -- ---- Experiments -----------------------------------------------------------------------------
@@ -200,12 +187,7 @@ end
 
 local CIRCLE = { centre = { 1.0, 0.6 }, radius = 0.4, period = 2.0, duration = 4.0, settle = 0.25,
                  rate = 1000, noise = 0, elbow_up = true, mode = "analytic" }
-local function circle_params(extra)
-  local t = {}
-  for k, v in pairs(CIRCLE) do t[k] = v end
-  for k, v in pairs(extra) do t[k] = v end
-  return t
-end
+local function circle_params(extra) return kit.merge(CIRCLE, extra) end
 
 local VISIBLE_TARGETS = { { 1.2, 0.5 }, { 0.4, 1.3 }, { 1.6, -0.2 } }
 -- Hidden: all four quadrants, a short reach (elbow nearly folded) and one near full reach.

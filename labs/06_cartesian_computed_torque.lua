@@ -14,30 +14,12 @@ local arm = osclab.two_link_arm{ l1 = L1, l2 = L2 }
 -- (internal step 1 ms) agrees with the error-controlled default to 1e-8 there and is faster
 -- (docs/performance.md).
 local INTEGRATOR = "runge_kutta_nystrom4"
+local kit = osclab.labkit   -- the lab helper library (docs/authoring.md)
+local model_at, copy, draw = kit.model_at, kit.merge, kit.draw
+local function ik(x) return kit.two_link_ik(x, L1, L2, "up") end   -- elbow up (q2 < 0)
 local KP = 150                                   -- theory.md: Cartesian computed torque 150-225
 local KV = 2 * math.sqrt(KP)                     -- critical damping
 
-local function ik(x)                             -- elbow up (q2 < 0)
-  local c2 = (x[1] ^ 2 + x[2] ^ 2 - L1 ^ 2 - L2 ^ 2) / (2 * L1 * L2)
-  local s2 = -math.sqrt(1 - c2 * c2)
-  return vec{ math.atan(x[2], x[1]) - math.atan(L2 * s2, L1 + L2 * c2), math.atan(s2, c2) }
-end
-
---- The model's queries at (q, qd), from the engine's Simbody model of `system`: M, Cqd, g, J,
---- Jdqd, x, Lambda, and qdd = M^-1 (tau - C qd - g) for the optional `tau`.
-local function model_at(system, q, qd, tau)
-  local m = system:model(q, qd or vec.zeros(#q))
-  return { M = m.M, Cqd = m.Cqd, g = m.g, J = m.J, Jdqd = m.Jdqd, x = m.x, Lambda = m.Lambda,
-           qdd = tau and m:forward_dynamics(tau) or nil }
-end
-
-
-local function copy(t, extra)
-  local r = {}
-  for k, v in pairs(t) do r[k] = v end
-  for k, v in pairs(extra or {}) do r[k] = v end
-  return r
-end
 
 --- Largest distance of the recorded tip path from the chord start -> target.
 local function chord_deviation(res, target)
@@ -68,14 +50,6 @@ local function closed_form_deviation(res, target, kp)
     end
   end
   return worst, at
-end
-
---- Draws a run's plots (practice runs only). A plot that cannot be drawn does not fail the
---- experiment: the reason comes back and the summary prints it.
-local function draw(run, plots)
-  if not run.plots then return nil end
-  local ok, err = pcall(plots)
-  return not ok and tostring(err) or nil
 end
 
 -- ---- Experiments -----------------------------------------------------------------------------

@@ -13,25 +13,13 @@ local arm = osclab.two_link_arm{ l1 = L1, l2 = L2 }
 -- (internal step 1 ms) agrees with the error-controlled default to 1e-8 there and is faster
 -- (docs/performance.md).
 local INTEGRATOR = "runge_kutta_nystrom4"
+local kit = osclab.labkit   -- the lab helper library (docs/authoring.md)
+local model_at, copy, draw = kit.model_at, kit.merge, kit.draw
+local function ik(x) return kit.two_link_ik(x, L1, L2, "up") end   -- elbow up (q2 < 0)
 
 local JOINT = { kp = 100, kv = 20 }                            -- theory.md's joint CT values
 local JT = { stiffness = 400, damping = 40, joint_damping = 0.5 }
 local CCT = { kp = 150, kv = 2 * math.sqrt(150) }
-
-local function ik(x)                                           -- elbow up (q2 < 0)
-  local c2 = (x[1] ^ 2 + x[2] ^ 2 - L1 ^ 2 - L2 ^ 2) / (2 * L1 * L2)
-  c2 = math.max(-1, math.min(1, c2))
-  local s2 = -math.sqrt(1 - c2 * c2)
-  return vec{ math.atan(x[2], x[1]) - math.atan(L2 * s2, L1 + L2 * c2), math.atan(s2, c2) }
-end
-
---- The model's queries at (q, qd), from the engine's Simbody model of `system`: M, Cqd, g, J,
---- Jdqd, x, Lambda, and qdd = M^-1 (tau - C qd - g) for the optional `tau`.
-local function model_at(system, q, qd, tau)
-  local m = system:model(q, qd or vec.zeros(#q))
-  return { M = m.M, Cqd = m.Cqd, g = m.g, J = m.J, Jdqd = m.Jdqd, x = m.x, Lambda = m.Lambda,
-           qdd = tau and m:forward_dynamics(tau) or nil }
-end
 
 --- J(q) of the two-link arm (theory.md's closed form: the lab's IK helpers need it per sample).
 local function jacobian(q)
@@ -39,13 +27,6 @@ local function jacobian(q)
   return mat{ { -L1 * s1 - L2 * s12, -L2 * s12 }, { L1 * c1 + L2 * c12, L2 * c12 } }
 end
 
-
-local function copy(t, extra)
-  local r = {}
-  for k, v in pairs(t) do r[k] = v end
-  for k, v in pairs(extra or {}) do r[k] = v end
-  return r
-end
 
 --- The controllers' model: every link's mass and inertia scaled by p.mass_scale[i].
 local function model_of(p)
@@ -104,14 +85,6 @@ end
 local function metrics(r)
   return { label = r.label, status = r.status, rms = r.rms_error, max = r.max_error, final = r.final_error,
            peak_torque = r.peak_torque, saturated = r.saturated_samples }
-end
-
---- Draws a run's plots (practice runs only). A plot that cannot be drawn does not fail the
---- experiment: the reason comes back in the outcome and the summary prints it.
-local function draw(run, plots)
-  if not run.plots then return nil end
-  local ok, err = pcall(plots)
-  return not ok and tostring(err) or nil
 end
 
 --- One (task, condition): the five built-in laws, the built-in Cartesian CT, and the student's.

@@ -12,36 +12,15 @@ local arm = osclab.three_link_arm{}           -- links 1.0, 0.8, 0.6 m; rods 1.0
 -- (internal step 1 ms) agrees with the error-controlled default to 1e-8 there and is faster
 -- (docs/performance.md).
 local INTEGRATOR = "runge_kutta_nystrom4"
+local kit = osclab.labkit   -- the lab helper library (docs/authoring.md)
+local model_at, copy, draw = kit.model_at, kit.merge, kit.draw
 local KP = 150
 local KV = 2 * math.sqrt(KP)
 
---- The model's queries at (q, qd), from the engine's Simbody model of `system`: M, Cqd, g, J,
---- Jdqd, x, Lambda, and qdd = M^-1 (tau - C qd - g) for the optional `tau`.
-local function model_at(system, q, qd, tau)
-  local m = system:model(q, qd or vec.zeros(#q))
-  return { M = m.M, Cqd = m.Cqd, g = m.g, J = m.J, Jdqd = m.Jdqd, x = m.x, Lambda = m.Lambda,
-           qdd = tau and m:forward_dynamics(tau) or nil }
-end
-
-
-local function copy(t, extra)
-  local r = {}
-  for k, v in pairs(t) do r[k] = v end
-  for k, v in pairs(extra or {}) do r[k] = v end
-  return r
-end
 
 local function gains_of(p)
   return { kp = vec{ p.kp, p.kp }, kv = vec{ p.kv, p.kv }, posture = vec(p.posture),
            posture_kp = p.posture_kp, posture_kv = p.posture_kv }
-end
-
---- Draws a run's plots (practice runs only). A plot that cannot be drawn does not fail the
---- experiment: the reason comes back in the outcome and the summary prints it.
-local function draw(run, plots)
-  if not run.plots then return nil end
-  local ok, err = pcall(plots)
-  return not ok and tostring(err) or nil
 end
 
 -- ---- Experiments -----------------------------------------------------------------------------

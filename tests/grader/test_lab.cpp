@@ -194,3 +194,63 @@ TEST_CASE("osclab.expect writes expected and seen values", "[lab][expect]") {
   CHECK_FALSE(ok7);
   CHECK(d7 == "x: expected >= 1, seen a userdata");
 }
+
+TEST_CASE("osclab.labkit: the lab helpers against closed forms and the engine's own summary", "[lab][labkit]") {
+  auto lab = Lab::load(fixture("mini_lab.lua"));
+  lua_State* L = lab->L();
+  auto number = [&](const std::string& code) {
+    REQUIRE(luaL_loadstring(L, code.c_str()) == LUA_OK);
+    std::string error;
+    INFO(code);
+    REQUIRE(protectedCall(L, 0, 1, error));
+    double v = lua_tonumber(L, -1);
+    lua_settop(L, 0);
+    return v;
+  };
+  using Catch::Matchers::WithinAbs;
+  SECTION("merge: later tables over earlier ones, a new table, nil skipped") {
+    CHECK(number("local a = { x = 1, y = 2 }; local m = osclab.labkit.merge(a, nil, { y = 3, z = 4 })\n"
+                 "return (m.x == 1 and m.y == 3 and m.z == 4 and a.y == 2 and m ~= a) and 1 or 0") == 1);
+  }
+  SECTION("two_link_ik: forward kinematics of the answer is the target, on both elbows") {
+    // x = l1 (cos q1) + l2 cos(q1 + q2), y likewise with sin (theory.md).
+    const char* fk = "local kit = osclab.labkit\n"
+                     "local function fk(q, l1, l2) return { l1 * math.cos(q[1]) + l2 * math.cos(q[1] + q[2]),"
+                     " l1 * math.sin(q[1]) + l2 * math.sin(q[1] + q[2]) } end\n";
+    CHECK_THAT(number(std::string(fk) + "local q = kit.two_link_ik({ 0.9, 1.1 }, 1.0, 0.8)\n"
+                      "local x = fk(q, 1.0, 0.8); return math.max(math.abs(x[1] - 0.9), math.abs(x[2] - 1.1))"),
+               WithinAbs(0, 1e-12));
+    CHECK(number(std::string(fk) + "return kit.two_link_ik({ 0.9, 1.1 }, 1.0, 0.8)[2]") > 0);
+    CHECK(number(std::string(fk) + "return kit.two_link_ik({ 0.9, 1.1 }, 1.0, 0.8, 'up')[2]") < 0);
+    CHECK_THAT(number(std::string(fk) + "local q = kit.two_link_ik({ 1.2, -0.5 }, 1, 1, 'up')\n"
+                      "local x = fk(q, 1, 1); return math.max(math.abs(x[1] - 1.2), math.abs(x[2] + 0.5))"),
+               WithinAbs(0, 1e-12));
+    // Out of reach: the arm stretched (q2 = 0) and pointing at the target.
+    CHECK_THAT(number(std::string(fk) + "return kit.two_link_ik({ 3, 4 }, 1, 1)[2]"), WithinAbs(0, 1e-15));
+    CHECK_THAT(number(std::string(fk) + "return kit.two_link_ik({ 3, 4 }, 1, 1)[1] - math.atan(4, 3)"), WithinAbs(0, 1e-15));
+  }
+  SECTION("path_distance: the largest row distance and its row; a shorter path is infinitely far") {
+    CHECK(number("local d, at = osclab.labkit.path_distance(mat{ {0, 0}, {1, 1}, {2, 2} }, mat{ {0, 0}, {4, 5}, {2, 3} })\n"
+                 "return (d == 5 and at == 2) and 1 or 0") == 1);  // (3, 4) apart in row 2
+    CHECK(number("local d, at = osclab.labkit.path_distance(mat{ {0, 0}, {1, 1} }, mat{ {0, 0} })\n"
+                 "return (d == math.huge and at == 1) and 1 or 0") == 1);
+  }
+  SECTION("final_x and tip_path agree with the Result's own final_x and x channel") {
+    const char* sim = "local kit = osclab.labkit\n"
+                      "local res = osclab.simulate{ plant = osclab.two_link_arm{}, controller = osclab.joint_pd{ kp = 50, kv = 10 },\n"
+                      "  trajectory = osclab.set_point{ q = vec{ 0.5, 0.5 } }, q0 = vec{ 0, 0.3 }, duration = 0.05, rate = 1000 }\n";
+    CHECK(number(std::string(sim) + "return (kit.final_x(res) - res.final_x):norm()") == 0);
+    CHECK(number(std::string(sim) + "local p = kit.tip_path(res, 10); local x = res.x\n"
+                                    "local n = p:size(); local worst = 0\n"
+                                    "for k = 1, n do worst = math.max(worst, math.abs(p[k][1] - x[1 + 10 * (k - 1)][1]),"
+                                    " math.abs(p[k][2] - x[1 + 10 * (k - 1)][2])) end\n"
+                                    "return (n == math.floor((#x - 1) / 10) + 1) and worst or -1") == 0);
+  }
+  SECTION("model_at: Lambda = (J M^-1 J^T)^-1 from its own M and J, and qdd = M^-1 (tau - C qd - g)") {
+    CHECK_THAT(number("local m = osclab.labkit.model_at(osclab.two_link_arm{}, vec{ 0.3, 1.1 }, vec{ 0.5, -0.2 }, vec{ 1, 2 })\n"
+                      "local L = (m.J * m.M:inverse() * m.J:transpose()):inverse()\n"
+                      "local qdd = m.M:inverse() * (vec{ 1, 2 } - m.Cqd - m.g)\n"
+                      "return (L - m.Lambda):norm() / m.Lambda:norm() + (qdd - m.qdd):norm() / qdd:norm()"),
+               WithinAbs(0, 1e-12));
+  }
+}
