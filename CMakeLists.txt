@@ -43,7 +43,7 @@ include(GNUInstallDirs)
 set(OSCLAB_DATA_DIR "${CMAKE_INSTALL_FULL_DATADIR}/osclab")
 
 add_subdirectory(engine)
-foreach(dir sandbox plot lua_bindings grader app bench)
+foreach(dir sandbox plot report lua_bindings grader app bench)
   if(EXISTS "${CMAKE_CURRENT_SOURCE_DIR}/${dir}/CMakeLists.txt")
     add_subdirectory(${dir})
   endif()

@@ -20,12 +20,14 @@ for arg in "$@"; do
   esac
 done
 
-# Build and test dependencies, all from Debian 12's archive.
+# Build and test dependencies, all from Debian 12's archive. Test-only: chromium (the report's
+# browser tests open report.html in headless Chromium) and libpng-dev (they decode its screenshots).
 packages=(
   build-essential cmake pkg-config ccache
   libsimbody-dev libeigen3-dev liblua5.4-dev lua5.4
   catch2 libcli11-dev nlohmann-json3-dev liburdfdom-dev
   gnuplot-nox zip unzip
+  chromium libpng-dev
 )
 
 missing=()

@@ -54,7 +54,7 @@ add_dependencies(osclab osclab_core)
 install(TARGETS osclab RUNTIME DESTINATION "${CMAKE_INSTALL_BINDIR}")
 install(TARGETS osclab_core RUNTIME DESTINATION "${OSCLAB_CORE_INSTALL_DIR}")
 # The sources `osclab gradescope` bundles, for an installed osclab without its source tree.
-foreach(dir cmake engine plot lua_bindings grader app sandbox)
+foreach(dir cmake engine plot report lua_bindings grader app sandbox)
   if(EXISTS "${PROJECT_SOURCE_DIR}/${dir}")
     install(DIRECTORY "${PROJECT_SOURCE_DIR}/${dir}" DESTINATION "${OSCLAB_DATA_DIR}/src")
   endif()

@@ -16,16 +16,18 @@ namespace {
 const char* kHelp = R"(osclab: operational space control labs over a Simbody plant, scripted in Lua
 
 usage:
-  osclab LAB.lua [--solution FILE] [--out DIR] [lab arguments]
+  osclab LAB.lua [--solution FILE] [--out DIR] [--no-report] [lab arguments]
       Practice run: runs every experiment of the lab with your solution (or, without
       --solution, the lab's reference solution), prints a table of their metrics and the
-      visible checks with their points, and writes plots and CSVs to out/<lab id>/.
+      visible checks with their points, and writes plots, CSVs and report.html (one page
+      with all of it and an animation of every run; --no-report: none) to out/<lab id>/.
       Lab arguments are words after the lab (key=value reaches the script as
       osclab.args.key); put them after -- if they start with '-'.
-  osclab grade LAB.lua SUBMISSION [--json FILE] [--junit FILE] [--out DIR] [--jobs N]
+  osclab grade LAB.lua SUBMISSION [--json FILE] [--junit FILE] [--out DIR] [--no-report] [--jobs N]
       Grades a solution file (or a folder holding one) on every check, hidden ones included,
       N runs at a time (default: one per core); --json writes Gradescope's results.json,
-      --junit JUnit XML.
+      --junit JUnit XML; with --out, DIR/report.html (the verdicts and the visible checks'
+      runs animated; --no-report: none).
   osclab grade LAB.lua FOLDER --gradebook grades.csv [--json-dir DIR] [--junit-dir DIR] [--jobs N]
       Grades each submission in FOLDER (each subfolder, and each .lua file, is one student),
       N at a time, and writes one gradebook row per student; --json-dir and --junit-dir
@@ -121,9 +123,11 @@ ParsedCommandLine parsePractice(const std::vector<std::string>& args) {
       if (!value("--solution", c.solution)) return answered(kUsage);
     } else if (a == "--out" || a.rfind("--out=", 0) == 0) {
       if (!value("--out", c.out)) return answered(kUsage);
+    } else if (a == "--no-report") {
+      c.noReport = true;
     } else if (!a.empty() && a[0] == '-' && a != "-") {
       return answered(usageError("osclab", "unknown option '" + a +
-                                               "' (expected --solution FILE, --out DIR, --help or --version; lab "
+                                               "' (expected --solution FILE, --out DIR, --no-report, --help or --version; lab "
                                                "arguments that start with '-' go after --)"));
     } else if (c.lab.empty()) {
       c.lab = a;
@@ -183,6 +187,7 @@ ParsedCommandLine parseGrade(int argc, char** argv) {
                  "With --gradebook: submissions graded at the same time (default 1); otherwise the "
                  "submission's runs done at the same time (default: one per core)");
   app.add_flag("--no-progress", c.noProgress, "No progress bar or lines on stderr");
+  app.add_flag("--no-report", c.noReport, "With --out: no report.html there");
   if (auto code = parseSubcommand(app, argc, argv, "osclab grade")) return answered(*code);
   std::string error;
   if (!jobs.empty() || app.count("--jobs") > 0) {

@@ -25,6 +25,7 @@ constexpr int kDone = 0, kChecksFailed = 1, kUsage = 2, kGraderError = 3, kInter
 /// `osclab LAB.lua [--solution FILE] [--out DIR] [lab arguments]`
 struct PracticeCommand {
   std::string lab, solution, out;
+  bool noReport = false;  // --no-report: no report.html
   std::vector<std::string> labArgs;
 };
 
@@ -34,6 +35,7 @@ struct GradeCommand {
   std::string lab, submission, json, junit, gradebook, out, jsonDir, junitDir;
   int jobs = 0;  // 0: not given (a class: 1 submission at a time; one submission: one run per core)
   bool noProgress = false;
+  bool noReport = false;  // --no-report: no report.html in --out
 };
 
 /// `osclab gradescope LAB.lua [-o autograder.zip]`

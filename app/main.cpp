@@ -113,6 +113,7 @@ int run(const PracticeCommand& c) {
   o.solution = c.solution;
   o.outputDirectory = c.out;
   o.colour = colourOut();
+  o.report = !c.noReport;
   return practiceRun(*loaded, o, std::cout, std::cerr);
 }
 

@@ -8,5 +8,5 @@ if(EXISTS "${CMAKE_CURRENT_SOURCE_DIR}/student_state.cpp")
 endif()
 add_library(osclab_grader STATIC ${grader_sources})
 target_include_directories(osclab_grader PUBLIC "${PROJECT_SOURCE_DIR}")
-target_link_libraries(osclab_grader PUBLIC osclab_lua PkgConfig::LUA nlohmann_json::nlohmann_json
+target_link_libraries(osclab_grader PUBLIC osclab_lua osclab_report PkgConfig::LUA nlohmann_json::nlohmann_json
                       PRIVATE osclab_warnings)

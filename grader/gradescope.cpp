@@ -237,7 +237,7 @@ std::vector<std::string> writeGradescopeZip(const Lab& lab, const std::string& s
   std::vector<ZipEntry> sources;
   for (const char* top : {"CMakeLists.txt", "setup.sh"})
     if (fs::exists(src / top)) sources.push_back({std::string("osclab/") + top, readFile(src / top), 0644});
-  for (const char* dir : {"cmake", "engine", "plot", "lua_bindings", "grader", "app", "sandbox"}) {
+  for (const char* dir : {"cmake", "engine", "plot", "report", "lua_bindings", "grader", "app", "sandbox"}) {
     if (!fs::is_directory(src / dir)) continue;
     for (const auto& f : fs::recursive_directory_iterator(src / dir, ec)) {
       if (!f.is_regular_file(ec)) continue;

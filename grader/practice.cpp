@@ -16,6 +16,7 @@
 #include "grader/interrupt.hpp"
 #include "grader/runner.hpp"
 #include "grader/untrusted.hpp"
+#include "report/page.hpp"
 
 extern "C" {
 #include <lauxlib.h>
@@ -110,11 +111,21 @@ int practiceRun(const Lab& lab, const PracticeOptions& options, std::ostream& ou
   out << "\n";
   out.flush();
 
+  report::ReportPage page;  // report.html: what the terminal shows, and each experiment's runs
+  page.title = lab.title;
+  if (!lab.handout.empty()) page.handoutHref = report::relativeHref(lab.handout, outDir), page.handoutName = displayPath(lab.handout);
+  page.solution = solution.display;
+  page.solutionNote = solution.reference ? "(the reference solution)" : "(yours)";
+  for (const StudentFunction& f : lab.functions)
+    page.functions.push_back(f.name + "(" + f.receives + ")" + (f.returns.empty() ? "" : " -> " + f.returns) +
+                             (f.points >= 0 ? "  [" + fmtPoints(f.points) + " points]" : ""));
+
   RunOptions ro;
   ro.plots = true;
   ro.allowWrites = true;
   ro.quiet = false;
   ro.outputDirectory = outDir;
+  ro.animate = options.report;
 
   // Every experiment with its own params, then the variants the visible checks need.
   std::vector<RunKey> keys;
@@ -211,7 +222,10 @@ int practiceRun(const Lab& lab, const PracticeOptions& options, std::ostream& ou
     if (!r.printed.empty())
       notes.push_back(ex.name + ": your code printed:\n" + indent(r.printed.substr(0, 1500), "  "));
     rows.push_back(std::move(row));
+    page.experiments.push_back(report::ExperimentView{ex.name, ex.task, r.ok ? "" : (r.kind.empty() ? "" : r.kind + ": ") + r.error,
+                                                      r.animation});
   }
+  page.table = rows;
   std::vector<std::size_t> width(rows[0].size(), 0);
   for (const auto& row : rows)
     for (std::size_t c = 0; c < row.size(); ++c) width[c] = std::max(width[c], row[c].size());
@@ -221,6 +235,7 @@ int practiceRun(const Lab& lab, const PracticeOptions& options, std::ostream& ou
     out << "\n";
   }
   for (const std::string& n : notes) out << "\n" << indent(n, "  ");
+  page.notes = notes;
 
   // The lab's own summary lines.
   if (lab.summaryRef != LUA_NOREF) {
@@ -239,15 +254,20 @@ int practiceRun(const Lab& lab, const PracticeOptions& options, std::ostream& ou
       out << "\n";
       if (lua_type(L, -1) == LUA_TSTRING) {
         out << indent(lua_tostring(L, -1), "  ");
+        page.summary.push_back(lua_tostring(L, -1));
       } else if (lua_type(L, -1) == LUA_TTABLE) {
         for (lua_Integer i = 1; i <= static_cast<lua_Integer>(lua_rawlen(L, -1)); ++i) {
           lua_rawgeti(L, -1, i);
-          if (lua_type(L, -1) == LUA_TSTRING || lua_type(L, -1) == LUA_TNUMBER) out << "  " << lua_tostring(L, -1) << "\n";
+          if (lua_type(L, -1) == LUA_TSTRING || lua_type(L, -1) == LUA_TNUMBER) {
+            out << "  " << lua_tostring(L, -1) << "\n";
+            page.summary.push_back(lua_tostring(L, -1));
+          }
           lua_pop(L, 1);
         }
       }
     } else {
       out << "\n  summary: " << error << "\n";
+      page.summary.push_back("summary: " + error);
     }
     lua_settop(L, 0);
   }
@@ -273,6 +293,7 @@ int practiceRun(const Lab& lab, const PracticeOptions& options, std::ostream& ou
       notGradedPoints += v.maxScore;
       out << "  " << yellow << "----" << off << "  " << pad("-/" + fmtPoints(v.maxScore), 7) << c.name << "\n"
           << indent("not graded: grader error: " + v.graderReason, "        ");
+      page.checks.push_back({"----", "-/" + fmtPoints(v.maxScore), c.name, "not graded: grader error: " + v.graderReason});
       continue;
     }
     score += v.score;
@@ -283,6 +304,7 @@ int practiceRun(const Lab& lab, const PracticeOptions& options, std::ostream& ou
     out << "  " << (v.passed ? green : partial ? yellow : red) << (v.passed ? "PASS" : partial ? "PART" : "FAIL") << off
         << "  " << pad(pts, 7) << c.name << "\n";
     if (!v.passed && !v.output.empty()) out << indent(v.output, "        ");
+    page.checks.push_back({v.passed ? "PASS" : partial ? "PART" : "FAIL", pts, c.name, v.passed ? "" : v.output});
   }
   if (hiddenCount)
     out << "  " << hiddenCount << " hidden check" << (hiddenCount > 1 ? "s" : "") << " (" << fmtPoints(hiddenPoints)
@@ -292,14 +314,31 @@ int practiceRun(const Lab& lab, const PracticeOptions& options, std::ostream& ou
     out << " of the checks graded; " << fmtPoints(notGradedPoints)
         << " points not graded: grader error (the lab or the grader failed, not your code)";
   out << "\n";
+  std::ostringstream scoreLine;
+  scoreLine << "visible score: " << fmtPoints(score) << "/" << fmtPoints(max);
+  if (notGradedPoints > 0) scoreLine << "; " << fmtPoints(notGradedPoints) << " points not graded: grader error";
+  page.score = scoreLine.str();
 
-  // The files this run wrote.
+  // The files this run wrote (report.html, written last, among them).
   std::vector<std::string> written;
   std::error_code ec;
   if (fs::is_directory(outDir, ec))
     for (const auto& f : fs::recursive_directory_iterator(outDir, ec))
-      if (f.is_regular_file(ec) && f.last_write_time(ec) >= started - std::chrono::seconds(1))
+      if (f.is_regular_file(ec) && f.last_write_time(ec) >= started - std::chrono::seconds(1) &&
+          f.path().filename() != "report.html") {
         written.push_back(displayPath(f.path().string()));
+        page.files.push_back(f.path().lexically_relative(outDir).generic_string());
+      }
+  std::sort(page.files.begin(), page.files.end());
+  bool reportFailed = false;
+  if (options.report) {
+    try {
+      written.push_back(displayPath(report::writeReport(outDir, page)));
+    } catch (const std::exception& e) {
+      err << "osclab: grader error: the report could not be written: " << e.what() << "\n";
+      reportFailed = true;
+    }
+  }
   std::sort(written.begin(), written.end());
   if (!written.empty()) {
     out << "\nfiles written:\n";
@@ -311,6 +350,7 @@ int practiceRun(const Lab& lab, const PracticeOptions& options, std::ostream& ou
         << " because the lab's code, its reference solution or the grader failed (see above), not your code\n";
     return kPracticeGraderError;
   }
+  if (reportFailed) return kPracticeGraderError;
   return allPassed && allRan ? 0 : 1;
 }
 

@@ -15,6 +15,7 @@ struct PracticeOptions {
   std::string outputDirectory;  // --out DIR; empty: out/<lab id>
   bool colour = false;
   int jobs = 0;                 // runs at a time (0: one per core, defaultJobs()); same output for any
+  bool report = true;           // write report.html into the output folder (--no-report: false)
 };
 
 /// Exit code of a practice run some of whose checks were not graded because the lab or the

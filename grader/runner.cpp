@@ -25,6 +25,7 @@
 #include "grader/worker.hpp"
 #include "lua_bindings/bindings.hpp"
 #include "lua_bindings/osclab_lua.hpp"
+#include "report/animation.hpp"
 
 extern "C" {
 #include <lauxlib.h>
@@ -201,7 +202,7 @@ std::string signalName(int sig) {
 Json RunRecord::toJson() const {
   return Json{{"ok", ok},           {"outcome", outcome},     {"error", error},
               {"kind", kind},       {"student", studentFault}, {"traceback", traceback},
-              {"printed", printed}, {"seconds", seconds}};
+              {"printed", printed}, {"seconds", seconds}, {"animation", animation}};
 }
 
 RunRecord RunRecord::fromJson(const Json& j) {
@@ -214,6 +215,7 @@ RunRecord RunRecord::fromJson(const Json& j) {
   r.traceback = j.value("traceback", "");
   r.printed = j.value("printed", "");
   r.seconds = j.value("seconds", 0.0);
+  if (j.contains("animation")) r.animation = j["animation"];
   return r;
 }
 
@@ -278,6 +280,14 @@ RunRecord runExperiment(const Lab& lab, const RunKey& key, const Solution& solut
     if (luaL_getmetatable(state.state(), "osclab.Context") == LUA_TNIL) lua::registerContext(state.state());
     lua_settop(state.state(), 0);
     Json out{{"ok", false}};
+    // The report's copy of every simulation (in this worker only: it is a fork).
+    report::Capture capture;
+    if (options.animate)
+      lua::setSimulationObserver([&capture](const lua::LuaResult& r) { capture.add(r.plant, r.result, r.label); });
+    auto answer = [&](Json& j) {
+      if (options.animate) j["animation"] = capture.take();
+      return dumpJson(j);
+    };
     if (probe) probe->inStudent = 1;
     try {
       if (solution.source)
@@ -336,18 +346,18 @@ RunRecord runExperiment(const Lab& lab, const RunKey& key, const Solution& solut
         out["traceback"] = traceback;
       }
       out["error"] = message;
-      return dumpJson(out);
+      return answer(out);
     }
     try {
       out["outcome"] = toJson(L, -1, "outcome");
     } catch (const std::exception& e) {
       out["kind"] = "lab error";
       out["error"] = labDisplay + ": experiment '" + exp.name + "' returned a bad outcome: " + e.what();
-      return dumpJson(out);
+      return answer(out);
     }
     out["ok"] = true;
     lua_settop(L, 0);
-    return dumpJson(out);
+    return answer(out);
   };
 
   WorkerLimits wl = WorkerLimits::forCpuSeconds(runSeconds);
@@ -361,6 +371,9 @@ RunRecord runExperiment(const Lab& lab, const RunKey& key, const Solution& solut
       wl.maxFileBytes = std::min<std::size_t>(wl.maxFileBytes, static_cast<std::size_t>(fsize.rlim_cur));
   }
   wl.silenceStdio = options.quiet;
+  // The report's copy travels beside the outcome: room for it on top of the outcome's own, so
+  // that keeping it can never make a run's answer too large.
+  if (options.animate) wl.maxOutputBytes += 2 * report::kCaptureBudgetBytes;
 
   // A fork copies unflushed buffers; flush so the child cannot print them a second time.
   std::cout.flush();

@@ -29,6 +29,9 @@ struct RunOptions {
   bool grading = false;          // run.grading
   bool allowWrites = false;      // the worker may write files and start gnuplot (practice runs)
   bool quiet = true;             // the worker's stdout/stderr go to /dev/null
+  /// Keep a decimated copy of every simulation the run makes, for report.html
+  /// (report/animation.hpp): RunRecord::animation. Never changes the run or its verdict.
+  bool animate = false;
   std::string outputDirectory;   // where relative output paths of the lab land
   /// Called before each run of runAll (index from 0, number of distinct runs): progress display.
   std::function<void(const RunKey&, std::size_t, std::size_t)> onRun;
@@ -49,6 +52,7 @@ struct RunRecord {
   std::string traceback;         // lab errors: the lab's frames
   std::string printed;           // the solution's captured print output
   double seconds = 0;
+  Json animation;                // RunOptions::animate: report::Capture::take() (null otherwise)
 
   /// Failed, and not because of the solution: the lab or the grader failed (never the student's score).
   bool graderFault() const { return !ok && !studentFault && kind != "interrupted"; }

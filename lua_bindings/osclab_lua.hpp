@@ -3,6 +3,7 @@
 // lua_bindings/*.cpp include the engine's Lua-facing glue; no engine header includes Lua.
 #pragma once
 
+#include <functional>
 #include <string>
 
 #include "engine/controller.hpp"
@@ -63,6 +64,12 @@ struct LuaResult {
 void pushResult(lua_State* L, LuaResult&& r);
 /// The result at idx, or a Lua error "bad argument #idx (Result expected, got X)".
 LuaResult* checkResult(lua_State* L, int idx);
+
+/// Called with every run osclab.simulate completes in this process, just before the Result
+/// goes back to Lua: the lab report's capture (grader/runner.cpp keeps a decimated copy). What
+/// the observer throws is swallowed: watching a run never changes it. Empty: none (default).
+using SimulationObserver = std::function<void(const LuaResult&)>;
+void setSimulationObserver(SimulationObserver observer);
 
 /// Adds the plotting functions (osclab.plot, osclab.plot_xy, osclab.animate, ...) to the table
 /// at the top of the stack. Implemented in wrap_plot.cpp; openOsclab calls it.

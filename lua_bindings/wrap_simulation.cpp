@@ -11,6 +11,15 @@ namespace osclab::lua {
 
 const TypeInfo kResultType{"osclab.Result", "Result"};
 
+namespace {
+SimulationObserver& simulationObserver() {
+  static SimulationObserver observer;
+  return observer;
+}
+}  // namespace
+
+void setSimulationObserver(SimulationObserver observer) { simulationObserver() = std::move(observer); }
+
 void pushResult(lua_State* L, LuaResult&& r) {
   newUserdata<LuaResult>(L, kResultType, 0, std::move(r));
 }
@@ -197,6 +206,12 @@ int simulateFn(lua_State* L) {
   }
   r.plant = plant;
   r.label = label;
+  if (const SimulationObserver& observe = simulationObserver()) {
+    try {
+      observe(r);
+    } catch (...) {  // a report that misses a run, never a run that fails for a report
+    }
+  }
   pushResult(L, std::move(r));
   return 1;
 }

@@ -1,0 +1,275 @@
+// Reports opened in headless Chromium, checked for what a person would see: no console error and
+// no request beyond the file itself; the tip drawn at t = 0 where the recording's x(0) is; two
+// slider positions differing where the arm moved and nowhere else; a phone's width; a diverged
+// run; and a solution whose file name and printed line are markup, shown as text.
+//
+// The pages are made once by the test "report.pages" (a ctest fixture; the hidden test case
+// "[.pages]" below): lab 03 with its reference solution, and with tests/report/fixtures/
+// evil_diverging_03.lua under a file name that is markup.
+#include <catch2/catch.hpp>
+
+#include <sys/wait.h>
+
+#include <cmath>
+#include <cstdlib>
+#include <cstring>
+#include <filesystem>
+#include <fstream>
+#include <sstream>
+
+#include "browser.hpp"
+
+namespace fs = std::filesystem;
+using namespace osclab::test;
+
+namespace {
+
+const fs::path kPages = OSCLAB_REPORT_PAGES;
+const std::string kEvilName = "evil<img src=x onerror=alert(1)>.lua";
+
+std::string readText(const fs::path& p) {
+  std::ifstream in(p, std::ios::binary);
+  std::ostringstream s;
+  s << in.rdbuf();
+  return s.str();
+}
+
+int run(const std::string& command) {
+  const int status = std::system(command.c_str());
+  return WIFEXITED(status) ? WEXITSTATUS(status) : -1;
+}
+
+/// One row of a CSV the run wrote (row 0: the first sample), by column name.
+struct Csv {
+  std::vector<std::string> names;
+  std::vector<std::vector<double>> rows;
+  explicit Csv(const fs::path& p) {
+    std::istringstream in(readText(p));
+    std::string line;
+    std::getline(in, line);
+    std::istringstream h(line);
+    for (std::string c; std::getline(h, c, ',');) names.push_back(c);
+    while (std::getline(in, line)) {
+      std::vector<double> row;
+      std::istringstream r(line);
+      for (std::string c; std::getline(r, c, ',');) row.push_back(std::strtod(c.c_str(), nullptr));
+      rows.push_back(row);
+    }
+  }
+  double at(std::size_t row, const std::string& name) const {
+    for (std::size_t i = 0; i < names.size(); ++i)
+      if (names[i] == name) return rows.at(row).at(i);
+    throw std::runtime_error("no column " + name);
+  }
+  /// The last row at or before time t.
+  std::size_t rowAt(double t) const {
+    std::size_t k = 0;
+    while (k + 1 < rows.size() && at(k + 1, "t [s]") <= t + 1e-12) ++k;
+    return k;
+  }
+};
+
+std::string url(const fs::path& page, const std::string& hash = "") { return "file://" + page.string() + hash; }
+
+/// The page's declared 2-D viewport and the canvas box of an experiment, in CSS pixels.
+struct View {
+  double left, top, width, height;
+  double x0, x1, y0, y1;
+  /// World (x, y) [m] to screenshot pixels: the page's mapping (report.js, `transform`),
+  /// written here again from its definition: one scale for both axes, centred.
+  std::pair<double, double> pixel(double x, double y) const {
+    const double s = std::min(width / (x1 - x0), height / (y1 - y0));
+    const double ox = (width - s * (x1 - x0)) / 2, oy = (height - s * (y1 - y0)) / 2;
+    return {left + ox + s * (x - x0), top + oy + s * (y1 - y)};
+  }
+};
+
+View viewOf(Browser& b, const std::string& experiment) {
+  const Json j = b.evaluate(
+      "(function(){ var s = [].find.call(document.querySelectorAll('section.experiment'), function(e){ return "
+      "e.querySelector('h2').textContent === '" + experiment + "'; });"
+      "var c = s.querySelector('canvas.arm'); c.scrollIntoView({block: 'start'}); var r = c.getBoundingClientRect();"
+      "return {left: r.left, top: r.top, width: r.width, height: r.height, vp: c.getAttribute('data-viewport')}; })()");
+  std::istringstream vp(j.at("vp").get<std::string>());
+  View v{j["left"], j["top"], j["width"], j["height"], 0, 0, 0, 0};
+  vp >> v.x0 >> v.x1 >> v.y0 >> v.y1;
+  return v;
+}
+
+/// Whether a pixel is near `rgb` (anti-aliasing and blending leave a few levels either way).
+bool near(const std::uint8_t* p, int r, int g, int b, int tolerance = 40) {
+  return std::abs(p[0] - r) <= tolerance && std::abs(p[1] - g) <= tolerance && std::abs(p[2] - b) <= tolerance;
+}
+
+/// The two-link arm's joints (l1 = l2 = 1 m, lab 03): base, elbow, tip.
+std::vector<std::pair<double, double>> twoLink(double q1, double q2) {
+  return {{0, 0}, {std::cos(q1), std::sin(q1)}, {std::cos(q1) + std::cos(q1 + q2), std::sin(q1) + std::sin(q1 + q2)}};
+}
+
+struct Box {
+  double x0 = 1e9, y0 = 1e9, x1 = -1e9, y1 = -1e9;
+  void add(double x, double y, double margin) {
+    x0 = std::min(x0, x - margin), y0 = std::min(y0, y - margin), x1 = std::max(x1, x + margin), y1 = std::max(y1, y + margin);
+  }
+  bool contains(double x, double y) const { return x >= x0 && x <= x1 && y >= y0 && y <= y1; }
+};
+
+std::string scratch() { return (kPages.parent_path() / "profiles").string(); }
+
+}  // namespace
+
+TEST_CASE("make the pages the browser tests open", "[.pages]") {
+  fs::remove_all(kPages);
+  fs::create_directories(kPages);
+  const std::string lab = std::string(OSCLAB_SOURCE_TREE) + "/labs/03_jacobian_transpose.lua";
+  REQUIRE(run("'" OSCLAB_EXE "' '" + lab + "' --out '" + (kPages / "reference").string() + "' >/dev/null 2>&1") == 0);
+  fs::copy_file(fs::path(OSCLAB_REPORT_FIXTURES) / "evil_diverging_03.lua", kPages / kEvilName);
+  // Exit 1: the checks fail (the runs diverge).
+  REQUIRE(run("cd '" + kPages.string() + "' && '" OSCLAB_EXE "' '" + lab + "' --solution '" + kEvilName +
+              "' --out evil >/dev/null 2>&1") == 1);
+  REQUIRE(fs::exists(kPages / "reference" / "report.html"));
+  REQUIRE(fs::exists(kPages / "evil" / "report.html"));
+}
+
+TEST_CASE("lab 03's report opens with no console error, requests nothing but itself, and draws the tip at t = 0 where the recording says x(0) is", "[browser]") {
+  Browser b(scratch());
+  const fs::path page = kPages / "reference" / "report.html";
+  b.open(url(page, "#t=0"), 1280, 800);
+  CHECK(b.errors().empty());
+  for (const std::string& r : b.requests()) CHECK((r.rfind(url(page), 0) == 0 || r.rfind("data:", 0) == 0));
+  // One animation per experiment that simulated something: all of lab 03's but `jacobian`.
+  CHECK(b.evaluate("document.documentElement.getAttribute('data-report-ready')") == "5");
+  CHECK(b.evaluate("document.querySelectorAll('svg.plot line.cursor').length").get<int>() >= 5 * 6);
+  CHECK(b.evaluate("document.querySelector('#checks').textContent.indexOf('regulation with gravity compensation') >= 0") == true);
+
+  const Csv csv(kPages / "reference" / "regulation.csv");
+  const View v = viewOf(b, "regulation");
+  const Image shot = decodePng(b.screenshot());
+  const auto [px, py] = v.pixel(csv.at(0, "x1 [m]"), csv.at(0, "x2 [m]"));
+  INFO("x(0) = (" << csv.at(0, "x1 [m]") << ", " << csv.at(0, "x2 [m]") << ") m at pixel (" << px << ", " << py << ")");
+  // The tip is a disc of radius 6 px in the first run's colour (#1f77b4): its centre within 2 px.
+  int hits = 0;
+  for (int dy = -2; dy <= 2; ++dy)
+    for (int dx = -2; dx <= 2; ++dx) hits += near(shot.at(int(std::lround(px)) + dx, int(std::lround(py)) + dy), 0x1f, 0x77, 0xb4);
+  CHECK(hits == 25);
+  // ... and not elsewhere: 20 px away along x the canvas is the background or the arm's link.
+  CHECK_FALSE(near(shot.at(int(std::lround(px)) + 20, int(std::lround(py)) - 20), 0x1f, 0x77, 0xb4));
+  fs::create_directories(OSCLAB_SCREENSHOT_DIR);
+  std::ofstream(fs::path(OSCLAB_SCREENSHOT_DIR) / "report_03_t0.png", std::ios::binary) << b.screenshot();
+}
+
+TEST_CASE("two slider positions differ where the arm moved and nowhere else", "[browser]") {
+  Browser b(scratch());
+  const fs::path page = kPages / "reference" / "report.html";
+  b.open(url(page, "#t=0"), 1280, 800);
+  const View v = viewOf(b, "regulation");
+  const Image a = decodePng(b.screenshot());
+  const double t1 = 1.0;
+  b.evaluate("location.hash = 't=" + std::to_string(t1) + "'; new Promise(function(r){ setTimeout(r, 50); })");
+  REQUIRE(viewOf(b, "regulation").top == v.top);  // the same scroll position
+  const Image c = decodePng(b.screenshot());
+  REQUIRE(a.width == c.width);
+  REQUIRE(a.height == c.height);
+
+  // Where things may change: the arm at both times and the tip's trail in between (from the
+  // recorded q through the two-link kinematics, 10 px of margin for line widths and discs),
+  // the slider, the clock, and each plot's cursor at both times.
+  const Csv csv(kPages / "reference" / "regulation.csv");
+  Box arm;
+  for (std::size_t k = 0; k <= csv.rowAt(t1); k += 5) {
+    const auto joints = twoLink(csv.at(k, "q1 [rad]"), csv.at(k, "q2 [rad]"));
+    const bool atShownTime = k == 0 || k + 5 > csv.rowAt(t1);
+    for (std::size_t j = atShownTime ? 0 : 2; j < joints.size(); ++j) {
+      const auto [x, y] = v.pixel(joints[j].first, joints[j].second);
+      arm.add(x, y, 10);
+    }
+  }
+  const auto last = twoLink(csv.at(csv.rowAt(t1), "q1 [rad]"), csv.at(csv.rowAt(t1), "q2 [rad]"));
+  for (const auto& [wx, wy] : last) {
+    const auto [x, y] = v.pixel(wx, wy);
+    arm.add(x, y, 10);
+  }
+  std::vector<Box> allowed{arm};
+  const Json boxes = b.evaluate(
+      "(function(){ var s = [].find.call(document.querySelectorAll('section.experiment'), function(e){ return "
+      "e.querySelector('h2').textContent === 'regulation'; }); var out = [];"
+      "[s.querySelector('input.time'), s.querySelector('output.clock')].forEach(function(e){ var r = "
+      "e.getBoundingClientRect(); out.push([r.left, r.top, r.right, r.bottom]); });"
+      "document.querySelectorAll('svg.plot').forEach(function(svg){ var r = svg.getBoundingClientRect(), k = r.width / 6000;"
+      "var x0 = +svg.getAttribute('data-x0'), x1 = +svg.getAttribute('data-x1'), t1 = +svg.getAttribute('data-t1');"
+      "[0, " + std::to_string(t1) + "].forEach(function(t){ var x = r.left + k * (x0 + (x1 - x0) * Math.min(1, t / t1));"
+      "out.push([x - 3, r.top, x + 3, r.bottom]); }); }); return out; })()");
+  for (const Json& r : boxes) {
+    Box box;
+    box.add(r[0].get<double>(), r[1].get<double>(), 1);
+    box.add(r[2].get<double>(), r[3].get<double>(), 1);
+    allowed.push_back(box);
+  }
+  int changedInArm = 0, changedElsewhere = 0;
+  for (int y = 0; y < a.height; ++y)
+    for (int x = 0; x < a.width; ++x) {
+      const std::uint8_t *p = a.at(x, y), *q = c.at(x, y);
+      if (p[0] == q[0] && p[1] == q[1] && p[2] == q[2]) continue;
+      bool inAllowed = false;
+      for (const Box& box : allowed) inAllowed = inAllowed || box.contains(x + 0.5, y + 0.5);
+      if (arm.contains(x + 0.5, y + 0.5)) ++changedInArm;
+      if (!inAllowed) {
+        if (changedElsewhere < 5) UNSCOPED_INFO("changed outside the moving parts at pixel (" << x << ", " << y << ")");
+        ++changedElsewhere;
+      }
+    }
+  CHECK(changedElsewhere == 0);
+  CHECK(changedInArm > 500);
+  // The tip left its place at t = 0 (the background or the trail there now) and is at x(t1).
+  const auto [p0x, p0y] = v.pixel(csv.at(0, "x1 [m]"), csv.at(0, "x2 [m]"));
+  const auto [p1x, p1y] = v.pixel(csv.at(csv.rowAt(t1), "x1 [m]"), csv.at(csv.rowAt(t1), "x2 [m]"));
+  CHECK(near(a.at(int(std::lround(p0x)), int(std::lround(p0y))), 0x1f, 0x77, 0xb4, 10));
+  CHECK_FALSE(near(c.at(int(std::lround(p0x)), int(std::lround(p0y))), 0x1f, 0x77, 0xb4, 10));
+  CHECK(near(c.at(int(std::lround(p1x)), int(std::lround(p1y))), 0x1f, 0x77, 0xb4, 10));
+  CHECK(b.errors().empty());
+}
+
+TEST_CASE("the report fits a phone's width", "[browser]") {
+  Browser b(scratch());
+  b.open(url(kPages / "reference" / "report.html"), 390, 844, true);
+  CHECK(b.errors().empty());
+  // Nothing wider than the screen (the table scrolls inside its own box), the animation as wide
+  // as the page leaves it, and its controls within the screen.
+  CHECK(b.evaluate("document.documentElement.scrollWidth").get<int>() <= 390);
+  const Json r = b.evaluate(
+      "(function(){ var c = document.querySelector('canvas.arm').getBoundingClientRect(); var s = "
+      "document.querySelector('input.time').getBoundingClientRect(); return [c.left, c.right, s.left, s.right, c.height]; })()");
+  CHECK(r[0].get<double>() >= 0);
+  CHECK(r[1].get<double>() <= 390);
+  CHECK(r[1].get<double>() - r[0].get<double>() >= 300);
+  CHECK(r[2].get<double>() >= 0);
+  CHECK(r[3].get<double>() <= 390);
+  CHECK(r[4].get<double>() > 100);
+}
+
+TEST_CASE("a diverged run's report opens, says where it diverged, and shows the solution's markup (file name, printed line) as text, never run", "[browser]") {
+  Browser b(scratch());
+  const fs::path page = kPages / "evil" / "report.html";
+  b.open(url(page, "#t=100"), 1280, 800);
+  CHECK(b.errors().empty());
+  // The recording ends where the run diverged: the page names that time beside the run.
+  const Csv csv(kPages / "evil" / "regulation.csv");
+  const double end = csv.rows.back().at(0);
+  const std::string text = b.evaluate(
+      "[].find.call(document.querySelectorAll('section.experiment'), function(e){ return "
+      "e.querySelector('h2').textContent === 'regulation'; }).querySelector('.legend .diverged').textContent").get<std::string>();
+  // The run diverged at the sample after the last one recorded (1 ms later at 1 kHz).
+  INFO(text);
+  REQUIRE(text.rfind("diverged at t = ", 0) == 0);
+  const double shown = std::strtod(text.c_str() + std::strlen("diverged at t = "), nullptr);
+  CHECK(shown >= end - 5e-4);
+  CHECK(shown <= end + 1e-3 + 5e-4);
+  CHECK(b.evaluate("document.querySelector('#experiments').textContent.indexOf('diverged') >= 0") == true);
+  // Student strings are untrusted: escaped, they add no element and run nothing.
+  CHECK(b.evaluate("document.title") == "Lab 03: Jacobian transpose control");
+  CHECK(b.evaluate("document.querySelectorAll('script').length") == 2);  // the page's data and its script
+  CHECK(b.evaluate("document.querySelectorAll('img').length") == 0);
+  CHECK(b.evaluate("document.querySelector('code.solution').textContent") == kEvilName);
+  CHECK(b.evaluate("[].some.call(document.querySelectorAll('pre.note'), function(p){ return p.textContent.indexOf("
+                   "\"</pre><script>document.title='owned'</script>\") >= 0; })") == true);
+}
