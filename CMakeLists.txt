@@ -29,6 +29,9 @@ pkg_check_modules(LUA REQUIRED IMPORTED_TARGET lua5.4)
 # undefined behaviour stops the program (a failing test), not just a message. .ci/run builds the
 # sandbox, grader and binding tests that way in a second build folder (docs/sandbox.md).
 option(OSCLAB_SANITIZE "Build with AddressSanitizer and UndefinedBehaviorSanitizer" OFF)
+# The labs' mutation-score tests (tests/labs, label "mutation"): minutes per lab, so off unless
+# asked for; .ci/run turns them on.
+option(OSCLAB_MUTATION_TESTS "Register the labs' mutation-score tests (osclab mutants, label mutation)" OFF)
 if(OSCLAB_SANITIZE)
   add_compile_options(-fsanitize=address,undefined -fno-omit-frame-pointer -fno-sanitize-recover=undefined)
   add_link_options(-fsanitize=address,undefined)

@@ -37,11 +37,15 @@ usage:
   osclab new-lab NAME [--dir DIR] [--title TITLE]
       Writes a working skeleton: labs/NAME.lua, docs/labs/NAME.md, starters/NAME.lua,
       solutions/NAME.lua.
+  osclab mutants LAB.lua [--solution FILE] [--jobs N] [--json FILE] [--min-score S]
+      How strong the lab's checks are: grades small mistakes made in the reference solution
+      (or FILE), N at a time (default: one per core), hidden checks included, and reports
+      which checks kill each and which survive; --min-score S exits 1 below S percent.
   osclab --help | --version
 
 exit codes:
   0    done: every check that ran passed
-  1    some check failed (or an experiment failed)
+  1    some check failed (or an experiment failed; mutants: the score is below --min-score)
   2    bad usage, or an error in the lab script
   3    grader error: not graded because the lab's code, its reference solution or the grader
        failed (an experiment's own code, a file that cannot be written, a killed worker)
@@ -144,7 +148,7 @@ ParsedCommandLine parsePractice(const std::vector<std::string>& args) {
   if (fs::is_directory(c.lab, ec)) return answered(usageError("osclab", notALabScript(c.lab)));
   if (!fs::exists(c.lab, ec)) {
     std::string hint;
-    for (const char* cmdName : {"grade", "gradescope", "new-lab"}) {
+    for (const char* cmdName : {"grade", "gradescope", "new-lab", "mutants"}) {
       const std::string cmd = cmdName;
       if (c.lab.size() + 1 >= cmd.size() && c.lab.size() <= cmd.size() + 1 && c.lab[0] == cmd[0] &&
           c.lab.find('.') == std::string::npos)
@@ -234,6 +238,48 @@ ParsedCommandLine parseNewLab(int argc, char** argv) {
   return {c, kDone};
 }
 
+ParsedCommandLine parseMutants(int argc, char** argv) {
+  CLI::App app{"Mutation analysis of a lab's checks: grade small mistakes made in its reference solution.",
+               "osclab mutants"};
+  MutantsCommand c;
+  app.add_option("LAB.lua", c.lab, "The lab script")->required();
+  app.add_option("--solution", c.solution, "The solution to mutate (default: the lab's reference solution)");
+  app.add_option("--json", c.json, "Write the report as JSON to FILE (whole, or not at all)");
+  std::string jobs, minScore;
+  app.add_option("--jobs,-j", jobs, "Mutants graded at the same time (default: one per core)");
+  app.add_option("--min-score", minScore, "Exit with 1 if the mutation score is below S percent (0 to 100)");
+  app.add_flag("--no-progress", c.noProgress, "No progress bar on stderr");
+  if (auto code = parseSubcommand(app, argc, argv, "osclab mutants")) return answered(*code);
+  std::string error;
+  if (!jobs.empty() || app.count("--jobs") > 0) {
+    const std::optional<int> n = parseJobs(jobs, error);
+    if (!n) return answered(usageError("osclab mutants", error));
+    c.jobs = *n;
+  }
+  if (app.count("--min-score") > 0) {
+    std::string text = minScore;
+    if (!text.empty() && text.back() == '%') text.pop_back();
+    std::size_t used = 0;
+    double s = -1;
+    try {
+      s = std::stod(text, &used);
+    } catch (const std::exception&) {
+      used = 0;
+    }
+    if (text.empty() || used != text.size() || !(s >= 0 && s <= 100))
+      return answered(usageError("osclab mutants", "--min-score: expected a percentage from 0 to 100, got '" + minScore + "'"));
+    c.minScore = s;
+  }
+  std::error_code ec;
+  if (fs::is_directory(c.lab, ec)) return answered(usageError("osclab mutants", notALabScript(c.lab)));
+  if (!fs::exists(c.lab, ec)) return answered(usageError("osclab mutants", "expected a lab script (LAB.lua), found no file '" + c.lab + "'"));
+  if (!c.solution.empty() && !fs::is_regular_file(c.solution, ec))
+    return answered(usageError("osclab mutants", "--solution: expected a solution file, found " +
+                                                    std::string(fs::exists(c.solution, ec) ? "a folder" : "nothing") + " at '" +
+                                                    c.solution + "'"));
+  return {c, kDone};
+}
+
 }  // namespace
 
 int usageError(const std::string& command, const std::string& message) {
@@ -259,6 +305,7 @@ ParsedCommandLine parseCommandLine(int argc, char** argv) {
   if (first == "grade") return parseGrade(argc - 1, argv + 1);
   if (first == "gradescope") return parseGradescope(argc - 1, argv + 1);
   if (first == "new-lab") return parseNewLab(argc - 1, argv + 1);
+  if (first == "mutants") return parseMutants(argc - 1, argv + 1);
   for (const auto& a : args)
     if (a == "--help" || a == "-h") {
       std::cout << kHelp;

@@ -48,7 +48,15 @@ struct NewLabCommand {
   std::string name, dir = ".", title;
 };
 
-using Command = std::variant<PracticeCommand, GradeCommand, GradescopeCommand, NewLabCommand>;
+/// `osclab mutants LAB.lua [--solution FILE] [--jobs N] [--json FILE] [--min-score S]`
+struct MutantsCommand {
+  std::string lab, solution, json;
+  int jobs = 0;            // 0: not given (one per core)
+  double minScore = -1;    // percent; < 0: not given
+  bool noProgress = false;
+};
+
+using Command = std::variant<PracticeCommand, GradeCommand, GradescopeCommand, NewLabCommand, MutantsCommand>;
 
 /// What the command line asks for. Without a command, parsing alone answered it (--help,
 /// --version, a usage error), has printed the answer to stdout or stderr, and `exitCode` is the

@@ -8,6 +8,7 @@
 //   osclab grade LAB.lua FOLDER --gradebook grades.csv [--jobs N]
 //   osclab gradescope LAB.lua [-o autograder.zip]
 //   osclab new-lab NAME [--dir DIR] [--title TITLE]
+//   osclab mutants LAB.lua [--solution FILE] [--jobs N] [--json FILE] [--min-score S]
 //
 // Exit codes (command_line.hpp): 0 done (every check passed), 1 a check failed, 2 bad usage or
 // a script error, 3 a grader error (not graded because the lab or the grader failed), 130
@@ -34,6 +35,7 @@
 #include "grader/grading.hpp"
 #include "grader/interrupt.hpp"
 #include "grader/lab.hpp"
+#include "grader/mutants.hpp"
 #include "grader/practice.hpp"
 
 namespace fs = std::filesystem;
@@ -299,6 +301,72 @@ int run(const NewLabCommand& c) {
   return kDone;
 }
 
+// ---- osclab mutants ----------------------------------------------------------------------------------
+
+int run(const MutantsCommand& c) {
+  std::unique_ptr<Lab> lab;
+  try {
+    lab = Lab::load(c.lab);
+  } catch (const LabError& e) {
+    std::cerr << e.what() << "\n";
+    return kUsage;
+  }
+  if (!c.json.empty()) {
+    try {
+      checkOutputFile(c.json);  // before the minutes of grading, not after
+    } catch (const std::exception& e) {
+      return outputProblem("osclab mutants", "--json", e.what());
+    }
+  }
+  MutationOptions o;
+  o.solution = c.solution;
+  o.jobs = c.jobs > 0 ? c.jobs : defaultGradingJobs();
+  o.progress = !c.noProgress && isatty(STDERR_FILENO);
+  MutationReport report;
+  try {
+    report = analyseMutants(*lab, o);
+  } catch (const MutationSetupError& e) {
+    std::cerr << "osclab mutants: " << e.what() << "\n";
+    return kUsage;
+  } catch (const std::exception& e) {
+    if (const int sig = interruptSignal()) {
+      std::cerr << "osclab mutants: interrupted (" << interruptSignalName(sig) << "); no report\n";
+      return kInterrupted;
+    }
+    std::cerr << "osclab mutants: grader error: " << e.what() << "\n";
+    return kGraderError;
+  }
+  if (const int sig = interruptSignal()) {
+    std::cerr << "osclab mutants: interrupted (" << interruptSignalName(sig) << "); no report\n";
+    return kInterrupted;
+  }
+  std::cout << mutationTextReport(report);
+  const std::size_t graded = report.results.size() + 1;
+  std::printf("graded %zu mutants and the solution in %.1f s (%.2f s each, %d at a time)\n", report.results.size(),
+              report.seconds, report.seconds * report.jobs / double(graded), report.jobs);
+  std::fflush(stdout);
+  if (!c.json.empty()) {
+    try {
+      writeFilesWhole({{c.json, mutationJson(report)}});
+    } catch (const std::exception& e) {
+      std::cerr << "osclab mutants: grader error: " << e.what() << "; the report was not saved\n";
+      return kGraderError;
+    }
+    std::cout << "JSON: " << displayPath(c.json) << "\n";
+  }
+  if (report.total.errors > 0) {
+    std::cerr << "osclab mutants: grader error: " << report.total.errors
+              << " mutant(s) could not be graded because the lab or the grader failed (listed above as not graded)\n";
+    return kGraderError;
+  }
+  if (c.minScore >= 0 && report.total.percent() < c.minScore - 1e-9) {
+    std::cerr << "osclab mutants: the mutation score " << report.total.percent() << " % is below --min-score "
+              << c.minScore << " %\n";
+    return kChecksFailed;
+  }
+  return kDone;
+}
+
 int run(int argc, char** argv) {
   const ParsedCommandLine parsed = parseCommandLine(argc, argv);
   if (!parsed.command) return parsed.exitCode;
@@ -307,7 +375,8 @@ int run(int argc, char** argv) {
   ::signal(SIGXFSZ, SIG_IGN);
   installInterruptHandlers();
   std::optional<TemporaryRoot> temporaries;
-  if (std::holds_alternative<PracticeCommand>(*parsed.command) || std::holds_alternative<GradeCommand>(*parsed.command))
+  if (std::holds_alternative<PracticeCommand>(*parsed.command) || std::holds_alternative<GradeCommand>(*parsed.command) ||
+      std::holds_alternative<MutantsCommand>(*parsed.command))
     temporaries.emplace();
   return std::visit([](const auto& command) { return run(command); }, *parsed.command);
 }

@@ -17,6 +17,7 @@
 #include <set>
 #include <sstream>
 
+#include "grader/mutants.hpp"
 #include "grader/untrusted.hpp"
 #include "lua_bindings/osclab_lua.hpp"
 
@@ -699,7 +700,7 @@ std::unique_ptr<Lab> Lab::load(const std::string& path, const std::vector<std::s
                    (lua_isnil(L, t) ? std::string("nothing") : "a " + r.typeOf(t)));
 
   r.allowKeys(t, "osclab.lab", {"id", "title", "handout", "starter", "solution", "functions",
-                                 "experiments", "checks", "limits", "summary"});
+                                 "experiments", "checks", "limits", "summary", "equivalent_mutants"});
   lab->id = r.string(t, "id", "osclab.lab", true);
   if (!std::regex_match(lab->id, std::regex("[A-Za-z0-9_-]+")))
     r.fail("osclab.lab.id", "expected letters, digits, '_' and '-' only, got \"" + lab->id + "\"");
@@ -817,6 +818,26 @@ std::unique_ptr<Lab> Lab::load(const std::string& path, const std::vector<std::s
     r.fail("osclab.lab.limits", "expected a table, got a " + r.typeOf(-1));
   }
   lua_pop(L, 1);
+
+  r.list(t, "equivalent_mutants", "osclab.lab.", false, [&](int i) {
+    EquivalentMutant e;
+    e.where = "equivalent_mutants[" + std::to_string(i) + "]";
+    r.allowKeys(-1, e.where, {"rule", "line", "mutant", "reason"});
+    e.rule = r.string(-1, "rule", e.where, true);
+    const auto& rules = mutationRules();
+    if (std::find(rules.begin(), rules.end(), e.rule) == rules.end())
+      r.fail(e.where + ".rule", "expected one of " + joinList(rules) + ", got '" + e.rule + "'");
+    const double line = r.number(-1, "line", e.where, true, 0);
+    if (line < 1 || line != std::floor(line))
+      r.fail(e.where + ".line", "expected a line number of the reference solution (a whole number >= 1), got " +
+                                    std::to_string(line));
+    e.line = static_cast<int>(line);
+    e.mutant = r.string(-1, "mutant", e.where, false);
+    e.reason = r.string(-1, "reason", e.where, true);
+    if (e.reason.find_first_not_of(" \t\n") == std::string::npos)
+      r.fail(e.where + ".reason", "expected why the mutant computes the same as the solution, got an empty string");
+    lab->equivalentMutants.push_back(e);
+  });
 
   if (r.field(t, "summary") == LUA_TFUNCTION) {
     lab->summaryRef = luaL_ref(L, LUA_REGISTRYINDEX);

@@ -67,6 +67,16 @@ struct RunKey {
   std::string key() const;  // experiment index + canonical params
 };
 
+/// A mutant of the reference solution that no check can kill because it computes the same thing
+/// (`osclab mutants`, grader/mutants.hpp): declared in the lab, reported apart, not scored.
+struct EquivalentMutant {
+  std::string rule;      // a rule of mutationRules()
+  int line = 0;          // in the reference solution
+  std::string mutant;    // optional: text the mutated line must contain (one of several on a line)
+  std::string reason;    // why it is equivalent
+  std::string where;     // "equivalent_mutants[2]", for messages
+};
+
 class Lab {
  public:
   /// Loads and runs the script in a new state with the osclab API, strict globals and
@@ -83,6 +93,7 @@ class Lab {
   std::vector<Experiment> experiments;
   std::vector<Check> checks;
   LabLimits limits;
+  std::vector<EquivalentMutant> equivalentMutants;
   int summaryRef = LUA_NOREF;
 
   int experimentIndex(const std::string& name) const;  // -1 if none

@@ -57,3 +57,34 @@ foreach(wrong ${wrong_solutions})
     add_lab_test("lab.orphan.${dir}.${w}" grade "${PROJECT_SOURCE_DIR}/labs/${dir}.lua" "-DSOLUTION=${wrong}")
   endif()
 endforeach()
+
+# Mutation scores (osclab mutants, docs/authoring.md "How strong are the checks?"):
+#   lab.<id>.mutation_score   `osclab mutants labs/<id>.lua --min-score S` exits 0, with S the
+#                             lab's score in docs/authoring.md's table "The labs' mutation scores"
+# The docs' table is read here, so the score the docs state is the one the test holds the lab
+# to. Grading every mutant takes minutes per lab (docs/performance.md), so these tests are
+# registered only with -DOSCLAB_MUTATION_TESTS=ON (.ci/run turns it on after the suite) and
+# carry the label "mutation": ctest -L mutation.
+if(OSCLAB_MUTATION_TESTS)
+  file(STRINGS "${PROJECT_SOURCE_DIR}/docs/authoring.md" score_rows REGEX "^\\| `[0-9A-Za-z_]+` \\| [0-9]+ \\|")
+  foreach(lab ${lab_scripts})
+    get_filename_component(id "${lab}" NAME_WE)
+    set(score "")
+    foreach(row ${score_rows})
+      if(row MATCHES "^\\| `${id}` \\| [0-9]+ \\| [0-9]+ \\| [0-9]+ \\| ([0-9.]+) % \\|")
+        set(score "${CMAKE_MATCH_1}")
+      endif()
+    endforeach()
+    if(score STREQUAL "")
+      # A lab without a declared score is a test that fails saying so.
+      add_test(NAME "lab.${id}.mutation_score"
+               COMMAND "${CMAKE_COMMAND}" -E echo "no mutation score for ${id} in docs/authoring.md's table")
+      set_tests_properties("lab.${id}.mutation_score" PROPERTIES LABELS "mutation" WILL_FAIL TRUE)
+      # WILL_FAIL inverts a passing echo into a failure: the message is the reason.
+    else()
+      add_test(NAME "lab.${id}.mutation_score"
+               COMMAND "$<TARGET_FILE:osclab>" mutants "${lab}" --min-score "${score}" --jobs 2 --no-progress)
+      set_tests_properties("lab.${id}.mutation_score" PROPERTIES LABELS "mutation" TIMEOUT 1800 RUN_SERIAL TRUE)
+    endif()
+  endforeach()
+endif()
