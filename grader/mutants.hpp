@@ -88,6 +88,7 @@ struct MutantResult {
   std::string status;                  // "killed", "survived", "equivalent", "error"
   std::string gradeStatus;             // the gradebook's status (graded, runtime_error, timeout, ...)
   std::vector<std::string> killedBy;   // checks that lost points
+  bool hiddenOnly = false;             // killed, but by no visible check: a practice run shows full marks
   double score = 0, maxScore = 0;
   std::string reason;                  // equivalent: the lab's reason; error: what failed
 };
@@ -98,11 +99,19 @@ struct FunctionScore {
   double percent() const { return killed + survived > 0 ? 100.0 * killed / (killed + survived) : 100.0; }
 };
 
+/// How many mutants a check killed: one that kills none tests nothing the others do not (or
+/// nothing the rules mutate).
+struct CheckKills {
+  std::string name, visibility;
+  int kills = 0, onlyKiller = 0;  // onlyKiller: mutants no other check killed
+};
+
 struct MutationReport {
   std::string labId, title, solution;  // solution: as displayed
   bool reference = true;               // the lab's reference was mutated (equivalences applied)
   std::vector<MutantResult> results;
   std::vector<FunctionScore> functions;  // in source order of their first mutant
+  std::vector<CheckKills> checks;        // in the lab's order
   FunctionScore total;
   int stillborn = 0;
   double seconds = 0;                  // grading wall time (not in the JSON: the report is deterministic)

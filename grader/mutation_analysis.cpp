@@ -150,6 +150,7 @@ MutationReport analyseMutants(const Lab& lab, const MutationOptions& options) {
                              displayPath(lab.path()) + " " + r.solution + " says why)");
 
   std::map<std::string, std::size_t> functionIndex;
+  for (const CheckReport& c : original.report.checks) r.checks.push_back(CheckKills{c.name, c.visibility});
   for (std::size_t k = 0; k < set.mutants.size(); ++k) {
     const BatchRow& row = rows[k + 1];
     MutantResult m;
@@ -172,8 +173,18 @@ MutationReport analyseMutants(const Lab& lab, const MutationOptions& options) {
       m.status = "survived";
     } else {
       m.status = "killed";
-      for (const CheckReport& c : row.report.checks)
-        if (c.score < c.maxScore - 1e-9) m.killedBy.push_back(c.name);
+      std::vector<std::size_t> killers;
+      for (std::size_t i = 0; i < row.report.checks.size(); ++i) {
+        const CheckReport& c = row.report.checks[i];
+        if (c.score < c.maxScore - 1e-9) m.killedBy.push_back(c.name), killers.push_back(i);
+      }
+      m.hiddenOnly = std::none_of(killers.begin(), killers.end(),
+                                  [&](std::size_t i) { return row.report.checks[i].visibility == "visible"; });
+      for (std::size_t i : killers)
+        if (i < r.checks.size()) {
+          ++r.checks[i].kills;
+          if (killers.size() == 1) ++r.checks[i].onlyKiller;
+        }
     }
     const std::string fn = m.mutant.function.empty() ? "(top level)" : m.mutant.function;
     if (!functionIndex.count(fn)) {
@@ -202,6 +213,7 @@ std::string mutationTextReport(const MutationReport& r) {
     line(m, "killed  ");
     os << "      by " << m.killedBy.size() << " check" << (m.killedBy.size() == 1 ? "" : "s");
     if (m.gradeStatus != "graded") os << " (" << m.gradeStatus << ")";
+    if (m.hiddenOnly) os << " (hidden only: a practice run shows full marks)";
     os << ": ";
     for (std::size_t k = 0; k < m.killedBy.size() && k < 3; ++k) os << (k ? ", " : "") << "\"" << m.killedBy[k] << "\"";
     if (m.killedBy.size() > 3) os << ", +" << m.killedBy.size() - 3 << " more";
@@ -230,6 +242,13 @@ std::string mutationTextReport(const MutationReport& r) {
       any = true;
       line(m, "SURVIVED");
     }
+  os << "\nmutants killed per check (alone: killed by no other check):\n";
+  std::size_t checkWidth = 8;
+  for (const CheckKills& c : r.checks) checkWidth = std::max(checkWidth, c.name.size());
+  for (const CheckKills& c : r.checks)
+    os << "  " << c.name << std::string(checkWidth - c.name.size(), ' ') << "  " << c.visibility
+       << std::string(c.visibility.size() < 8 ? 8 - c.visibility.size() : 0, ' ') << "  " << c.kills << " (alone "
+       << c.onlyKiller << ")" << (c.kills == 0 ? "  kills nothing" : "") << "\n";
   os << "\nmutation score per function (killed / killed + survived):\n";
   std::size_t width = 8;
   for (const FunctionScore& f : r.functions) width = std::max(width, f.function.size());
@@ -270,6 +289,7 @@ std::string mutationJson(const MutationReport& r) {
     o["score"] = m.score;
     o["max_score"] = m.maxScore;
     o["killed_by"] = m.killedBy;
+    o["hidden_only"] = m.hiddenOnly;
     if (!m.reason.empty()) o["reason"] = m.reason;
     ms.push_back(o);
   }
@@ -286,6 +306,10 @@ std::string mutationJson(const MutationReport& r) {
   Json fs = Json::object();
   for (const FunctionScore& f : r.functions) fs[f.function] = score(f);
   j["functions"] = fs;
+  Json cs = Json::array();
+  for (const CheckKills& c : r.checks)
+    cs.push_back(Json{{"name", c.name}, {"visibility", c.visibility}, {"kills", c.kills}, {"alone", c.onlyKiller}});
+  j["checks"] = cs;
   j["total"] = score(r.total);
   return dumpJson(j, 2) + "\n";
 }

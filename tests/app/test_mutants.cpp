@@ -10,7 +10,7 @@
 using namespace osclab::test;
 using Catch::Matchers::Contains;
 
-TEST_CASE("osclab mutants reports each mutant and the score; --min-score fails below it", "[app][mutants]") {
+TEST_CASE("osclab mutants reports each mutant and the score, --min-score fails below it", "[app][mutants]") {
   const std::string lab = fixture("mutants/weak_lab.lua");
   TempDir dir;
   Result r = runOsclab("mutants '" + lab + "' --jobs 2 --json '" + (dir / "m.json") + "'");

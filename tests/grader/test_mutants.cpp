@@ -216,6 +216,14 @@ TEST_CASE("a weak lab gets the low mutation score it deserves, a strong one 100 
   // The survivors of the weak lab are killed by the check in motion only.
   CHECK(strong.results[3].killedBy == Texts{"force in motion"});
   CHECK(strong.results[0].killedBy == Texts{"force at rest", "force in motion"});
+  // damped(2, 3, 0.5, 1) = -4 is missed by every mutant (-2, 4, -3, -1, 2): the check in motion
+  // kills all five, two of them alone; the one at rest kills three, none alone.
+  REQUIRE(strong.checks.size() == 2);
+  CHECK(strong.checks[0].kills == 3);
+  CHECK(strong.checks[0].onlyKiller == 0);
+  CHECK(strong.checks[1].kills == 5);
+  CHECK(strong.checks[1].onlyKiller == 2);
+  CHECK_FALSE(strong.results[3].hiddenOnly);
 }
 
 TEST_CASE("declared equivalent mutants are reported apart and left out of the score", "[mutants]") {
