@@ -564,6 +564,12 @@ class Mutator {
     return j;
   }
 
+  /// The inertia matrices, symmetric by physics (M, Lambda): a transpose added to one computes
+  /// the same thing, an equivalent mutant every lab would have to declare, so none is made.
+  static bool symmetric(const std::string& name) {
+    return name == "ctx.M" || name == "ctx.Lambda" || name == "Mq" || name == "Mhat" || name == "Lambda";
+  }
+
   void transpose(std::size_t i) {
     // Removed: X:transpose() -> X
     if (is(i, ":") && at(i + 1).text == "transpose" && is(i + 2, "(") && is(i + 3, ")")) {
@@ -578,6 +584,7 @@ class Mutator {
       if (is(end, "(") || is(end, "[") || is(end, "{") || at(end).kind == LuaToken::String || is(end, "=")) return;
       if (is(end, ":") && at(end + 1).text == "transpose") return;
       if (is(end, ".")) return;  // a field of it
+      if (symmetric(joined(i, end))) return;
       make("transpose", i, {Edit{endOffset(end - 1), 0, ":transpose()"}});
       return;
     }

@@ -33,7 +33,8 @@ std::vector<LuaToken> tokenizeLua(const std::string& source);
 ///   swap          the operands of a binary - swapped: x_d - x -> x - x_d
 ///   drop_term     one term of a sum removed: a + b + c -> a + c (also the first, a + b -> b)
 ///   transpose     :transpose() removed, or added to a matrix (a name that is ever transposed,
-///                 inverted or solved with in the file, or ctx.J, ctx.M, ctx.Lambda)
+///                 inverted or solved with in the file, or ctx.J), but not to the symmetric
+///                 inertia matrices (ctx.M, ctx.Lambda, Mq, Mhat, Lambda): that computes the same
 ///   inverse       :inverse() <-> :transpose()
 ///   cmul          a:cmul(b) -> a * (b), and a * b -> a:cmul(b)
 ///   inertia       M <-> Lambda (ctx.M, Mq, Mhat <-> ctx.Lambda, Lambda) in a function using both

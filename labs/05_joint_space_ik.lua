@@ -60,12 +60,30 @@ end
 -- ---- Experiments -----------------------------------------------------------------------------
 
 --- Experiment 1: the student's IK through forward kinematics, both branches.
+--- The arm is { l1 = p.l1, l2 = p.l2 }; p.edge (or false) lists targets on the workspace's
+--- boundary, off by round-off, where only the round trip is judged (the branch is undefined there).
 local function ik_round_trip(student, p, _)
   local worst, worst_case, wrong_branch, first_wrong = 0, "", 0, ""
+  local lengths = { l1 = p.l1, l2 = p.l2 }
+  local function reach_of(q)
+    return vec{ p.l1 * math.cos(q[1]) + p.l2 * math.cos(q[1] + q[2]), p.l1 * math.sin(q[1]) + p.l2 * math.sin(q[1] + q[2]) }
+  end
+  for _, x in ipairs(p.edge or {}) do
+    for _, up in ipairs{ true, false } do
+      local q = student.inverse_kinematics(vec(x), lengths, up)
+      local reached = reach_of(q)
+      local d = math.sqrt((reached[1] - x[1]) ^ 2 + (reached[2] - x[2]) ^ 2)
+      if not (d <= worst) then
+        worst = d
+        worst_case = string.format("target (%.15g, %.15g) on the workspace's edge, elbow_up = %s: q = (%.6f, %.6f)",
+                                   x[1], x[2], tostring(up), q[1], q[2])
+      end
+    end
+  end
   for _, x in ipairs(p.targets) do
     for _, up in ipairs{ true, false } do
-      local q = student.inverse_kinematics(vec(x), ARM, up)
-      local reached = fk(q)
+      local q = student.inverse_kinematics(vec(x), lengths, up)
+      local reached = reach_of(q)
       local d = math.sqrt((reached[1] - x[1]) ^ 2 + (reached[2] - x[2]) ^ 2)
       if not (d <= worst) then
         worst = d
@@ -82,7 +100,7 @@ local function ik_round_trip(student, p, _)
     end
   end
   return { round_trip = worst, worst = worst_case, wrong_branch = wrong_branch, first_wrong = first_wrong,
-           cases = 2 * #p.targets }
+           cases = 2 * #p.targets + 2 * #(p.edge or {}) }
 end
 
 --- Experiment 2: the rates through the identities J qd = xd and J qdd + Jdot qd = xdd.
@@ -190,8 +208,12 @@ local CIRCLE = { centre = { 1.0, 0.6 }, radius = 0.4, period = 2.0, duration = 4
 local function circle_params(extra) return kit.merge(CIRCLE, extra) end
 
 local VISIBLE_TARGETS = { { 1.2, 0.5 }, { 0.4, 1.3 }, { 1.6, -0.2 } }
--- Hidden: all four quadrants, a short reach (elbow nearly folded) and one near full reach.
-local HIDDEN_TARGETS = { { -0.3, 1.1 }, { -1.5, -0.4 }, { 0.2, -1.7 }, { 0.15, 0.1 }, { 1.35, 1.4 } }
+-- Hidden: another arm (l1 = 0.8, l2 = 0.5: reach 0.3 to 1.3 m), all four quadrants, a short
+-- reach (elbow nearly folded) and one near full reach; and targets on the workspace's outer and
+-- inner edge, off by a relative 1e-12 (round-off), where IK must clamp cos q2 to [-1, 1].
+local HIDDEN_ARM = { l1 = 0.8, l2 = 0.5 }
+local HIDDEN_TARGETS = { { -0.3, 0.9 }, { -1.1, -0.4 }, { 0.2, -1.2 }, { 0.25, 0.2 }, { 0.85, 0.95 } }
+local EDGE_TARGETS = { { 0.78 * (1 + 1e-12), 1.04 * (1 + 1e-12) }, { -0.24 * (1 - 1e-12), 0.18 * (1 - 1e-12) } }
 
 local VISIBLE_STATES = {
   { q = { 0.4, 1.1 }, qd = { 0.7, -1.3 }, xd = { 0.5, -0.8 }, xdd = { 0.5, -2.0 } },
@@ -249,7 +271,8 @@ return osclab.lab{
 
   experiments = {
     { name = "ik_round_trip", controller = "-", task = "IK, 3 targets x 2 branches",
-      uses = { "inverse_kinematics" }, params = { targets = VISIBLE_TARGETS }, run = ik_round_trip },
+      uses = { "inverse_kinematics" }, params = { targets = VISIBLE_TARGETS, l1 = L1, l2 = L2, edge = false },
+      run = ik_round_trip },
     { name = "rates", controller = "-", task = "J qd = xd, J qdd + Jdot qd = xdd",
       uses = { "joint_velocity", "joint_acceleration" }, params = { states = VISIBLE_STATES },
       run = rate_identities },
@@ -286,8 +309,9 @@ return osclab.lab{
       message = "elbow_up = true should give q2 < 0, elbow_up = false q2 > 0",
       check = branch_check },
     { name = "IK in all four quadrants (hidden)", experiment = "ik_round_trip", points = 1,
-      visibility = "hidden", tolerance = 1e-9, params = { targets = HIDDEN_TARGETS },
-      message = "IK should round-trip and pick the asked branch in every quadrant, folded and stretched",
+      visibility = "hidden", tolerance = 1e-9,
+      params = { targets = HIDDEN_TARGETS, l1 = HIDDEN_ARM.l1, l2 = HIDDEN_ARM.l2, edge = EDGE_TARGETS },
+      message = "IK should round-trip and pick the asked branch in every quadrant, folded and stretched, for another arm (l1 = 0.8 m, l2 = 0.5 m), and round-trip on the edges of its workspace",
       check = function(out, ref, c)
         local ok1, d1 = round_trip_check(out, ref, c)
         local ok2, d2 = branch_check(out)

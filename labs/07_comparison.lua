@@ -148,7 +148,11 @@ local function steady_state(student, p, _)
       measured = vec(p.target) - truth.x
     end
     local predicted = student.predicted_steady_state_error(c.key, data)
+    -- The same balance with unequal gains per axis (the runs' are equal): an index slip
+    -- (kp[1] for kp[2]) shows only here. Judged against the reference's prediction.
+    local unequal = { J = data.J, Mhat = data.Mhat, dg = data.dg, kp = data.kp:cmul(vec{ 1.5, 0.5 }) }
     cases[c.key] = { measured = measured, predicted = predicted, label = c.label,
+                     unequal_gains = student.predicted_steady_state_error(c.key, unequal),
                      residual_speed = r.final_qd:norm(), status = r.status }
   end
   return { cases = cases }
@@ -235,15 +239,19 @@ end
 checks[#checks + 1] = { name = "predicted steady-state errors elsewhere (hidden)", experiment = "steady_state",
   points = 2, visibility = "hidden", tolerance = 0.01,
   params = { q0 = { 1.2, -1.0 }, target = { -0.6, 1.3 }, mass_scale = { 1.3, 0.7 } },
-  message = "the predictions should hold for another target and a mixed mass error",
+  message = "the predictions should hold for another target and a mixed mass error, and with unequal gains per axis",
   check = function(out, ref, c)
     local all_ok, wrong = true, {}
     for _, k in ipairs{ "joint_pd", "joint_computed_torque", "joint_space_ik", "inverse_jacobian",
                         "jacobian_transpose", "cartesian_computed_torque" } do
       local ok, detail = prediction_check(k)(out, ref, c)
       if not ok then all_ok, wrong[#wrong + 1] = false, detail or k end
+      local seen, expected = out.cases[k].unequal_gains, ref.cases[k].unequal_gains
+      ok, detail = osclab.expect.near(seen, expected, 1e-9 * expected:norm() + 1e-12,
+                                      "prediction of " .. out.cases[k].label .. " with Kp scaled by (1.5, 0.5)")
+      if not ok then all_ok, wrong[#wrong + 1] = false, detail end
     end
-    return all_ok, all_ok and "all six predictions hold" or table.concat(wrong, "; ")
+    return all_ok, all_ok and "all six predictions hold, with equal and unequal gains" or table.concat(wrong, "; ")
   end }
 
 return osclab.lab{

@@ -267,8 +267,13 @@ return osclab.lab{
       check = completed_and("tip_motion", "largest tip distance from where it started [m]") },
     { name = "the posture settles where N^T M (q_p - q) = 0", experiment = "posture_hold", points = 1,
       tolerance = RESIDUAL,
-      message = "at rest the null-space part of the posture error should vanish (is g in tau0?)",
-      check = completed_and("residual", "|N^T M (q_p - q)| at the end [kg m^2]") },
+      message = "at rest the null-space part of the posture error should vanish (is g in tau0?), in the reference's pose",
+      -- N^T M (q_p - q) also vanishes at the far end of the self-motion, where a posture law of
+      -- the wrong sign (q - q_p) settles: the pose must be the reference's (it converges to 1e-6).
+      check = function(out, ref, c)
+        return osclab.expect.all(completed_and("residual", "|N^T M (q_p - q)| at the end [kg m^2]")(out, ref, c),
+                                 osclab.expect.near(out.result.final_q, ref.result.final_q, 1e-3, "final q [rad]"))
+      end },
     { name = "the tip follows the closed form while the posture settles", experiment = "set_point", points = 2,
       tolerance = CLOSED_FORM, message = "each axis should follow e(0) (1 + wn t) exp(-wn t)",
       check = function(out, _, c)

@@ -75,6 +75,13 @@ TEST_CASE("transpose: removed, or added to a matrix of the file", "[mutants]") {
               "function M.f(ctx, J, F) return J:transpose() * F + J:solve(F) + ctx.J:transpose() * F end"});
 }
 
+TEST_CASE("transpose: never added to the symmetric inertia matrices M and Lambda", "[mutants]") {
+  // Mq is solved with, so a matrix of the file; but M^T = M: the mutant would be equivalent.
+  CHECK(afters("function M.f(ctx, Mq, J, F) return Mq:solve(F) + ctx.M * F + ctx.Lambda * F + J:inverse() * F end",
+               "transpose") == Texts{"function M.f(ctx, Mq, J, F) return Mq:solve(F) + ctx.M * F + ctx.Lambda * F + "
+                                     "J:transpose():inverse() * F end"});
+}
+
 TEST_CASE("inverse: :inverse() <-> :transpose()", "[mutants]") {
   CHECK(afters("function M.f(J, x) return J:inverse() * x + J:transpose() * x end", "inverse") ==
         Texts{"function M.f(J, x) return J:transpose() * x + J:transpose() * x end",

@@ -1,10 +1,12 @@
--- expect-score: 7
+-- expect-score: 6
 -- expect-failed: the tip holds while the posture moves
+-- expect-failed: the posture settles where N^T M (q_p - q) = 0
 -- expect-failed: the tip follows the closed form while the posture settles
 -- expect-failed: set point elsewhere with other gains (hidden)
 -- expect-failed: the circle is tracked with posture control
 -- expect-failed: another circle, another posture (hidden)
 -- Mistake: the posture torque is added unprojected: tau = J^T F + tau0.
+-- (The posture check also wants the reference's final pose, which a pushed-off tip does not reach.)
 -- Why these checks: the three functions are right, but tau0 now pushes the tip.
 local M = {}
 

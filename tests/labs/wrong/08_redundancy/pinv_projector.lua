@@ -1,12 +1,14 @@
--- expect-score: 4
+-- expect-score: 3
 -- expect-failed: N^T is dynamically consistent
 -- expect-failed: properties at other states (hidden)
 -- expect-failed: the tip holds while the posture moves
+-- expect-failed: the posture settles where N^T M (q_p - q) = 0
 -- expect-failed: the tip follows the closed form while the posture settles
 -- expect-failed: set point elsewhere with other gains (hidden)
 -- expect-failed: the circle is tracked with posture control
 -- expect-failed: another circle, another posture (hidden)
 -- Mistake: the null-space projector built from the pseudo-inverse: N^T = I - J^T (J^+)^T.
+-- (The posture check also wants the reference's final pose, which a pushed-off tip does not reach.)
 -- Why these checks: N^T is a projector but not dynamically consistent, so posture torques move
 -- the tip.
 local M = {}
