@@ -412,7 +412,9 @@ RunRecord runExperiment(const Lab& lab, const RunKey& key, const Solution& solut
       std::snprintf(buf, sizeof buf, "%g", limit);
       if (!inStudent && probe && labWasLooping(*probe)) {
         r.kind = "lab error";
-        r.error = labLoopMessage(labDisplay, exp.name, limit);
+        // The CPU-time limit, whether it or the wall-clock guard (kWallGuardFactor times as long,
+        // and first on a loaded machine) stopped the worker: the reason must not depend on load.
+        r.error = labLoopMessage(labDisplay, exp.name, wl.cpuSeconds);
         return r;
       }
       r.kind = "timeout";
