@@ -303,10 +303,11 @@ local Trajectory = {}
 function Trajectory:at(t) end
 
 ---@class osclab.SingularityOptions
----@field method? "none"|"damped_least_squares"|"truncation"
+---@field method? "none"|"damped_least_squares"|"truncation"|"condition_clamp"
 ---@field max_damping? number
 ---@field threshold? number
 ---@field eigenvalue_floor? number
+---@field max_condition? number
 
 ---A built-in controller; its gains are fields (ctrl.kp, ...).
 ---@class osclab.Controller
@@ -571,6 +572,28 @@ function osclab.figure_eight(opts) end
 ---@param opts {points: osclab.VecLike[], times: osclab.VecLike, space?: "joint"|"task"}
 ---@return osclab.Trajectory
 function osclab.via_points(opts) end
+---@param opts {path: osclab.Trajectory, from: osclab.Mat|number[][], to: osclab.Mat|number[][], duration: number, start_time?: number}
+---@return osclab.Trajectory
+function osclab.pose_trajectory(opts) end
+---@param R_d osclab.Mat
+---@param R osclab.Mat
+---@param kind? "rotation_vector"|"quaternion"|"euler_zyx"
+---@return osclab.Vec
+function osclab.orientation_error(R_d, R, kind) end
+---@param R osclab.Mat
+---@return osclab.Vec rotation vector, angle in [0, pi]
+function osclab.log_map(R) end
+---@param v osclab.VecLike
+---@return osclab.Mat
+function osclab.exp_map(v) end
+---@param R osclab.Mat
+---@return osclab.Vec roll, pitch, yaw
+function osclab.euler_zyx(R) end
+---@param R0 osclab.Mat
+---@param R1 osclab.Mat
+---@param s number
+---@return osclab.Mat
+function osclab.slerp(R0, R1, s) end
 
 ---f = alpha f' + beta on the spring-mass-damper (section 1).
 ---@param gains? {kp?: number, kv?: number}
@@ -597,7 +620,7 @@ function osclab.inverse_jacobian(gains) end
 ---@return osclab.Controller
 function osclab.jacobian_transpose(gains) end
 ---F = Lambda F' + mu + p, tau = J^T F [+ N^T tau0] (section 5)
----@param gains {kp: osclab.Gain, kv: osclab.Gain, jdot?: "simbody"|"finite_difference"|"auto_diff", singularity?: osclab.SingularityOptions, posture?: osclab.VecLike, posture_kp?: osclab.Gain, posture_kv?: osclab.Gain}
+---@param gains {kp: osclab.Gain, kv: osclab.Gain, jdot?: "simbody"|"finite_difference"|"auto_diff", singularity?: osclab.SingularityOptions, posture?: osclab.VecLike, posture_kp?: osclab.Gain, posture_kv?: osclab.Gain, orientation_error?: "rotation_vector"|"quaternion"|"euler_zyx", directions?: osclab.VecLike}
 ---@return osclab.Controller
 function osclab.cartesian_computed_torque(gains) end
 ---@return osclab.Controller

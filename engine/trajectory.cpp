@@ -2,6 +2,8 @@
 // acceleration in closed form (no numerical differentiation anywhere).
 #include "engine/trajectory.hpp"
 
+#include "engine/orientation.hpp"
+
 #include <algorithm>
 #include <cmath>
 #include <sstream>
@@ -293,6 +295,53 @@ TrajectoryPtr viaPoints(TrajectorySpace space, const std::vector<Vec>& points,
                                       " then ", times[i], " at point ", i + 1));
   }
   return std::make_shared<ViaPointTrajectory>(space, points, times);
+}
+
+namespace {
+
+/// See poseTrajectory() in engine/trajectory.hpp.
+class PoseTrajectory final : public Trajectory {
+ public:
+  PoseTrajectory(TrajectoryPtr path, const Mat3& R0, const Mat3& R1, double T, double t0)
+      : path_(std::move(path)), R0_(R0), turn_(logMap(R1 * R0.transpose())), T_(T), t0_(t0) {}
+  int dim() const override { return 6; }
+  TrajectorySpace space() const override { return TrajectorySpace::Task; }
+  TrajectoryPoint at(double t) const override {
+    const TrajectoryPoint p = path_->at(t);
+    const Scaling sc = minimumJerk(t - t0_, T_);
+    TrajectoryPoint out{Vec(6), Vec(6), Vec(6)};
+    out.position << p.position, logMap(expMap(sc.s * turn_) * R0_);
+    out.velocity << p.velocity, sc.sd * turn_;
+    out.acceleration << p.acceleration, sc.sdd * turn_;
+    return out;
+  }
+  double duration() const override { return std::max(path_->duration(), t0_ + T_); }
+  std::string describe() const override {
+    return cat("pose: ", path_->describe(), "; orientation slerp through ", turn_.norm(), " rad in ", T_, " s");
+  }
+
+ private:
+  TrajectoryPtr path_;
+  Mat3 R0_;
+  Vec3 turn_;  // log(R1 R0^T)
+  double T_, t0_;
+};
+
+bool isRotation(const Mat3& R) {
+  return R.allFinite() && (R.transpose() * R - Mat3::Identity()).cwiseAbs().maxCoeff() < 1e-9 && R.determinant() > 0;
+}
+
+}  // namespace
+
+TrajectoryPtr poseTrajectory(TrajectoryPtr path, const Mat3& R0, const Mat3& R1, double duration, double startTime) {
+  if (!path || path->dim() != 3 || path->space() != TrajectorySpace::Task)
+    throw std::invalid_argument(cat("pose_trajectory: 'path' must be a 3-D task-space trajectory, got ",
+                                    path ? cat(path->dim(), "-D ", spaceName(path->space())) : std::string("none")));
+  if (!isRotation(R0)) throw std::invalid_argument("pose_trajectory: 'from' must be a rotation matrix (orthonormal, det +1)");
+  if (!isRotation(R1)) throw std::invalid_argument("pose_trajectory: 'to' must be a rotation matrix (orthonormal, det +1)");
+  requirePositive("pose_trajectory", "duration", duration);
+  if (!std::isfinite(startTime)) throw std::invalid_argument("pose_trajectory: 'start_time' must be finite");
+  return std::make_shared<PoseTrajectory>(std::move(path), R0, R1, duration, startTime);
 }
 
 }  // namespace osclab

@@ -47,4 +47,11 @@ TrajectoryPtr figureEight(const Vec& centre, double width, double height, double
 TrajectoryPtr viaPoints(TrajectorySpace space, const std::vector<Vec>& points,
                         const std::vector<double>& times);
 
+/// A pose path for a pose task (dim 6): the position from `path` (a 3-D task trajectory), the
+/// orientation slerped from R0 to R1 with quintic timing s(t) over [startTime, startTime + T]:
+/// R(t) = exp(s w) R0 with w = log(R1 R0^T), so omega = s' w and alpha = s'' w (in ground).
+/// Rows: position, then the rotation vector log R(t); velocity (v, omega); acceleration (a, alpha).
+TrajectoryPtr poseTrajectory(TrajectoryPtr path, const Mat3& R0, const Mat3& R1, double duration,
+                             double startTime = 0.0);
+
 }  // namespace osclab

@@ -64,22 +64,25 @@ class GainReader {
     int sub = lua_gettop(L_);
     int t = o_.push("singularity");
     if (t != LUA_TNIL) {
-      Options so(L_, -1, o_.arg(), {"method", "max_damping", "threshold", "eigenvalue_floor"},
+      Options so(L_, -1, o_.arg(), {"method", "max_damping", "threshold", "eigenvalue_floor", "max_condition"},
                  "option 'singularity'");
       GainReader r(L_, so, sub);
-      std::string m = r.choice("method", {"none", "damped_least_squares", "truncation"}, "none");
+      std::string m = r.choice("method", {"none", "damped_least_squares", "truncation", "condition_clamp"}, "none");
       s.method = m == "none" ? SingularityHandling::Method::None
                  : m == "damped_least_squares" ? SingularityHandling::Method::DampedLeastSquares
-                                               : SingularityHandling::Method::Truncation;
+                 : m == "truncation"           ? SingularityHandling::Method::Truncation
+                                               : SingularityHandling::Method::ConditionClamp;
       s.maxDamping = r.number("max_damping", s.maxDamping);
       s.threshold = r.number("threshold", s.threshold);
       s.eigenvalueFloor = r.number("eigenvalue_floor", s.eigenvalueFloor);
+      s.maxCondition = r.number("max_condition", s.maxCondition);
     } else {
       // Record the defaults, so ctrl.singularity.method reads "none".
       lua_pushstring(L_, "none"), lua_setfield(L_, sub, "method");
       lua_pushnumber(L_, s.maxDamping), lua_setfield(L_, sub, "max_damping");
       lua_pushnumber(L_, s.threshold), lua_setfield(L_, sub, "threshold");
       lua_pushnumber(L_, s.eigenvalueFloor), lua_setfield(L_, sub, "eigenvalue_floor");
+      lua_pushnumber(L_, s.maxCondition), lua_setfield(L_, sub, "max_condition");
     }
     lua_pop(L_, 1);  // the option value
     lua_setfield(L_, out_, "singularity");
@@ -161,6 +164,9 @@ std::unique_ptr<Controller> buildCartesianComputedTorque(GainReader& r) {
   g.posture = r.gain("posture", false);
   g.posturekp = r.gain("posture_kp", false);
   g.posturekv = r.gain("posture_kv", false);
+  g.orientation = orientationErrorFromName(
+      r.choice("orientation_error", {"rotation_vector", "quaternion", "euler_zyx"}, "rotation_vector"));
+  g.directions = r.gain("directions", false);
   return makeCartesianComputedTorque(g);
 }
 
@@ -183,7 +189,8 @@ const std::map<std::string, Kind>& kinds() {
       {"jacobian_transpose",
        {buildJacobianTranspose, {"stiffness", "damping", "joint_damping", "gravity_compensation"}}},
       {"cartesian_computed_torque",
-       {buildCartesianComputedTorque, {"kp", "kv", "jdot", "singularity", "posture", "posture_kp", "posture_kv"}}},
+       {buildCartesianComputedTorque, {"kp", "kv", "jdot", "singularity", "posture", "posture_kp", "posture_kv",
+                                         "orientation_error", "directions"}}},
       {"zero_torque", {buildZeroTorque, {}}},
   };
   return k;

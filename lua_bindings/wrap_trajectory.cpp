@@ -2,6 +2,7 @@
 // figure-eights and via points, joint-space or task-space.
 #include <cstring>
 
+#include "engine/orientation.hpp"
 #include "lua_bindings/bindings.hpp"
 
 namespace osclab::lua {
@@ -54,6 +55,68 @@ int straightLineFn(lua_State* L) {
   Options o(L, 1, 1, {"from", "to", "duration", "start_time"});
   return pushTrajectory(L, straightLine(o.vector("from"), o.vector("to"), o.number("duration"),
                                         o.number("start_time", 0.0)));
+}
+
+/// A 3x3 rotation matrix argument.
+Mat3 argRotation(lua_State* L, int idx) {
+  const Mat R = argMatrix(L, idx);
+  if (R.rows() != 3 || R.cols() != 3) throw ArgError(idx, cat("3x3 rotation matrix expected, got ", R.rows(), "x", R.cols()));
+  return R;
+}
+
+Mat3 rotationOption(lua_State* L, const Options& o, const char* key) {
+  if (!o.has(key)) o.missing(key, "a 3x3 rotation matrix");
+  o.push(key);
+  Mat R;
+  std::string error;
+  const bool ok = toMatrix(L, -1, R, error);
+  lua_pop(L, 1);
+  if (!ok) o.fail(key, error);
+  if (R.rows() != 3 || R.cols() != 3) o.fail(key, cat("expected a 3x3 rotation matrix, got ", R.rows(), "x", R.cols()));
+  return R;
+}
+
+/// pose_trajectory{ path, from, to, duration, start_time }: path for the position, slerp for the orientation.
+int poseTrajectoryFn(lua_State* L) {
+  Options o(L, 1, 1, {"path", "from", "to", "duration", "start_time"});
+  if (!o.has("path")) o.missing("path", "a 3-D task-space Trajectory (straight_line, circle, ...)");
+  o.push("path");
+  void* p = testUserdata(L, -1, kTrajectoryType);
+  if (!p) {
+    const std::string got = typeName(L, -1);
+    lua_pop(L, 1);
+    o.fail("path", "Trajectory expected, got " + got);
+  }
+  TrajectoryPtr path = *static_cast<TrajectoryPtr*>(p);
+  lua_pop(L, 1);
+  return pushTrajectory(L, poseTrajectory(path, rotationOption(L, o, "from"), rotationOption(L, o, "to"),
+                                          o.number("duration"), o.number("start_time", 0.0)));
+}
+
+/// osclab.orientation_error(R_d, R [, kind]): rotation_vector (default), quaternion or euler_zyx.
+int orientationErrorFn(lua_State* L) {
+  const Mat3 Rd = argRotation(L, 1), R = argRotation(L, 2);
+  OrientationError kind = OrientationError::RotationVector;
+  if (!lua_isnoneornil(L, 3)) {
+    try {
+      kind = orientationErrorFromName(checkString(L, 3));
+    } catch (const std::invalid_argument& e) {
+      throw ArgError(3, e.what());
+    }
+  }
+  pushVector(L, orientationError(kind, Rd, R));
+  return 1;
+}
+
+int logMapFn(lua_State* L) { return pushVector(L, logMap(argRotation(L, 1))), 1; }
+int expMapFn(lua_State* L) {
+  const Vec v = argVector(L, 1);
+  if (v.size() != 3) throw ArgError(1, cat("3-vector expected, got ", v.size(), " entries"));
+  return pushMatrix(L, expMap(v)), 1;
+}
+int eulerZyxFn(lua_State* L) { return pushVector(L, eulerZyx(argRotation(L, 1))), 1; }
+int slerpFn(lua_State* L) {
+  return pushMatrix(L, slerp(argRotation(L, 1), argRotation(L, 2), checkFinite(L, 3, "s"))), 1;
 }
 
 Vec centreOption(const Options& o) {
@@ -147,6 +210,10 @@ void registerTrajectories(lua_State* L) {
   const luaL_Reg fns[] = {{"set_point", wrap<setPointFn>},       {"quintic", wrap<quinticFn>},
                           {"straight_line", wrap<straightLineFn>}, {"circle", wrap<circleFn>},
                           {"figure_eight", wrap<figureEightFn>},   {"via_points", wrap<viaPointsFn>},
+                          {"pose_trajectory", wrap<poseTrajectoryFn>},
+                          {"orientation_error", wrap<orientationErrorFn>}, {"log_map", wrap<logMapFn>},
+                          {"exp_map", wrap<expMapFn>},             {"euler_zyx", wrap<eulerZyxFn>},
+                          {"slerp", wrap<slerpFn>},
                           {nullptr, nullptr}};
   setFunctions(L, fns);
 }

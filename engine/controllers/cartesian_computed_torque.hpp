@@ -21,6 +21,11 @@ namespace osclab {
 /// so from rest to a set point the tip moves on a straight line. C qd + E in tau0 compensate the
 /// null-space share of those terms (J^T Jbar^T (C qd + E) + N^T (C qd + E) = C qd + E), so the
 /// posture settles without a gravity offset (lab 08's second form, with C qd too).
+/// With `directions`, a selection matrix S (the rows marked 1) makes the task S x: J, F* and
+/// Jdot qd are those rows, Lambda = (S J M^-1 J^T S^T)^-1, and the unselected directions are left
+/// to the null space (the posture). For a pose task the angular rows of x_d - x are the
+/// `orientation` error: the rotation vector (default), the quaternion's vector part, or the naive
+/// ZYX Euler-angle difference (engine/orientation.hpp).
 /// Jdot qd from Simbody, finite differences or automatic differentiation (JdotSource). Lambda per
 /// SingularityHandling; Jbar and N always from the undamped inverse. With the plain inverse at a
 /// singularity, Lambda = 0 (tau = C qd + E), and the event is reported once per entry.

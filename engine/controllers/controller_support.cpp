@@ -35,6 +35,10 @@ void checkSingularityHandling(const std::string& controller, const SingularityHa
     checkScalarGain(controller, "singularity.threshold", h.threshold, true);
   } else if (h.method == M::Truncation) {
     checkScalarGain(controller, "singularity.eigenvalueFloor", h.eigenvalueFloor, true);
+  } else if (h.method == M::ConditionClamp) {
+    if (!(std::isfinite(h.maxCondition) && h.maxCondition >= 1))
+      throw std::invalid_argument(cat(controller, ": 'singularity.max_condition' must be finite and >= 1, got ",
+                                      h.maxCondition));
   } else if (h.method != M::None) {
     throw std::invalid_argument(cat(controller, ": unknown singularity method ", static_cast<int>(h.method)));
   }
@@ -74,7 +78,7 @@ TaskTarget taskTarget(const std::string& controller, const Desired& d, int m) {
           orZero(d.xdd, m, controller, "xdd")};
 }
 
-Vec taskError(const Model& model, const Vec& xDesired) {
+Vec taskError(const Model& model, const Vec& xDesired, OrientationError kind) {
   const Vec x = model.taskPosition();
   if (x.size() != 6) return xDesired - x;  // Planar, Position, spring-mass-damper
   Vec e(6);
@@ -83,7 +87,7 @@ Vec taskError(const Model& model, const Vec& xDesired) {
   const double angle = rv.norm();
   const Mat3 Rd = angle > 0 ? Eigen::AngleAxisd(angle, rv / angle).toRotationMatrix()
                             : Mat3(Mat3::Identity());
-  e.tail<3>() = orientationError(Rd, model.endEffectorOrientation());
+  e.tail<3>() = orientationError(kind, Rd, model.endEffectorOrientation());
   return e;
 }
 
@@ -123,6 +127,16 @@ RobustInverse invertJacobian(const Mat& J, const SingularityHandling& h) {
     out.singular = dropped > 0 || m > n;
     out.detail = cat("sigma_min = ", smin, ": ", dropped, " direction(s) with sigma^2 < ",
                      h.eigenvalueFloor, " truncated");
+  } else if (h.method == M::ConditionClamp) {
+    const double floor = smax / h.maxCondition;
+    int raised = 0;
+    for (int i = 0; i < k; ++i) {
+      if (s[i] < floor) ++raised;
+      sInv[i] = floor > 0 ? 1.0 / std::max(s[i], floor) : 0.0;
+    }
+    out.singular = raised > 0 || m > n;
+    out.detail = cat("condition number of J = ", smin > 0 ? smax / smin : INFINITY, " > ", h.maxCondition, ": ",
+                     raised, " singular value(s) raised to sigma_max / ", h.maxCondition);
   } else {
     out.singular = !(smin > kSingularRatio * smax) || m > n;
     if (out.singular) {
@@ -167,6 +181,18 @@ RobustTaskInertia invertTaskInertia(const Mat& A, double w, const SingularityHan
     out.singular = dropped > 0;
     out.detail = cat("smallest eigenvalue of J M^-1 J^T = ", emin, ": ", dropped,
                      " direction(s) below ", h.eigenvalueFloor, " truncated");
+  } else if (h.method == M::ConditionClamp) {
+    const double floor = emax / h.maxCondition;
+    Vec inv(m);
+    int raised = 0;
+    for (int i = 0; i < m; ++i) {
+      if (e[i] < floor) ++raised;
+      inv[i] = floor > 0 ? 1.0 / std::max(e[i], floor) : 0.0;
+    }
+    out.Lambda = V * inv.asDiagonal() * V.transpose();
+    out.singular = raised > 0;
+    out.detail = cat("condition number of J M^-1 J^T = ", emin > 0 ? emax / emin : INFINITY, " > ", h.maxCondition,
+                     ": ", raised, " eigenvalue(s) raised to e_max / ", h.maxCondition);
   } else {
     out.singular = !(emin > kSingularRatio * emax);
     if (out.singular) {

@@ -33,9 +33,11 @@ JointTarget jointTarget(const std::string& controller, const Desired& desired, i
 struct TaskTarget { Vec x, xd, xdd; };
 TaskTarget taskTarget(const std::string& controller, const Desired& desired, int m);
 
-/// x_d - x at the model's state (m). For TaskSpace::Pose the angular rows are
-/// orientationError(R(x_d angular), R), x_d's angular rows being a rotation vector.
-Vec taskError(const Model& model, const Vec& xDesired);
+/// x_d - x at the model's state (m). For TaskSpace::Pose the angular rows are the orientation
+/// error of `kind` (engine/orientation.hpp) between R(x_d angular) and R, x_d's angular rows
+/// being a rotation vector.
+Vec taskError(const Model& model, const Vec& xDesired,
+              OrientationError kind = OrientationError::RotationVector);
 
 /// The manipulability damping schedule: lambda^2 = lambda_max^2 (1 - (w / w0)^2) for w < w0, else 0.
 double dampingSquared(double manipulability, const SingularityHandling& h);
@@ -45,6 +47,8 @@ double dampingSquared(double manipulability, const SingularityHandling& h);
 /// DampedLeastSquares: J* = J^T (J J^T + lambda^2 I)^-1; "singular region" while w < w0.
 /// Truncation: V S^+ U^T with the singular values whose square (an eigenvalue of J J^T) is below
 /// eigenvalueFloor dropped; "singular region" while any is dropped.
+/// ConditionClamp: V S'^-1 U^T with sigma'_i = max(sigma_i, sigma_max / maxCondition); "singular
+/// region" while any is raised.
 struct RobustInverse {
   Mat inverse;         // (n x m)
   bool singular = false;  // inside the singular region (events are reported on entry)
@@ -56,6 +60,8 @@ RobustInverse invertJacobian(const Mat& J, const SingularityHandling& h);
 /// None: A^-1; singular when the smallest eigenvalue <= 1e-10 the largest, and then Lambda = 0.
 /// DampedLeastSquares: (A + lambda^2 I)^-1 with the manipulability schedule.
 /// Truncation: V diag(1/e_i for e_i >= eigenvalueFloor, else 0) V^T.
+/// ConditionClamp: V diag(1/max(e_i, e_max / maxCondition)) V^T: its condition number is at most
+/// maxCondition (Isaac Lab's fix for a UR10's operational-space controller clamps it so).
 /// `projector` is the undamped inverse used for Jbar and N (theory.md: "build null-space
 /// projectors from the undamped inverse"): A^-1 with eigenvalues <= 1e-10 e_max dropped.
 struct RobustTaskInertia {

@@ -10,6 +10,7 @@
 #include <memory>
 
 #include "engine/controller.hpp"
+#include "engine/orientation.hpp"
 
 namespace osclab {
 
@@ -19,10 +20,12 @@ struct SingularityHandling {
     None,                // plain inverse; at a singularity the event is reported and the torque is zero
     DampedLeastSquares,  // J* = J^T (J J^T + lambda^2 I)^-1, lambda from the manipulability schedule
     Truncation,          // Lambda from the eigen-decomposition of J M^-1 J^T, small eigenvalues dropped
+    ConditionClamp,      // eigenvalues of J M^-1 J^T (singular values of J) raised to e_max / maxCondition
   } method = Method::None;
   double maxDamping = 0.05;       // lambda_max [m]: lambda^2 = lambda_max^2 (1 - (w / w0)^2) for w < w0
   double threshold = 0.05;        // w0, the manipulability below which damping starts
   double eigenvalueFloor = 1e-6;  // Truncation: eigenvalues of J M^-1 J^T below this are dropped
+  double maxCondition = 1e5;      // ConditionClamp: the largest condition number of J M^-1 J^T (of J) allowed
 };
 
 /// Where Jdot qd comes from in the Cartesian computed-torque law.
@@ -77,6 +80,8 @@ struct CartesianComputedTorqueGains {
   SingularityHandling singularity;
   Vec posture;                         // q_posture (n); empty = no null-space control
   Vec posturekp, posturekv;            // Kp0, Kv0
+  OrientationError orientation = OrientationError::RotationVector;  // the angular rows of x_d - x (pose tasks)
+  Vec directions;                      // the task rows controlled (1) and left to the null space (0); empty = all
 };
 
 std::unique_ptr<Controller> makeAlphaBeta(const AlphaBetaGains& gains);

@@ -120,7 +120,33 @@ CartesianComputedTorque::CartesianComputedTorque(const CartesianComputedTorqueGa
   if (gains.jdot != JdotSource::Simbody && gains.jdot != JdotSource::FiniteDifference &&
       gains.jdot != JdotSource::AutoDiff)
     throw std::invalid_argument(cat(c, ": unknown 'jdot' source ", static_cast<int>(gains.jdot)));
+  // The mask's entries are checked here, its length (the task dimension) at the first sample.
+  for (int i = 0; i < gains.directions.size(); ++i)
+    if (gains.directions[i] != 0 && gains.directions[i] != 1)
+      throw std::invalid_argument(cat(c, ": 'directions' must hold 0 (free) or 1 (controlled), got ",
+                                      gains.directions[i], " at index ", i + 1));
+  if (gains.directions.size() && gains.directions.sum() == 0)
+    throw std::invalid_argument(cat(c, ": 'directions' controls no task row (all 0)"));
 }
+
+namespace {
+
+/// The task rows a 0/1 mask keeps (all of them for an empty mask).
+std::vector<int> selectedRows(const Vec& directions, int m) {
+  std::vector<int> rows;
+  if (directions.size() == 0) {
+    for (int i = 0; i < m; ++i) rows.push_back(i);
+    return rows;
+  }
+  if (directions.size() != m)
+    throw std::invalid_argument(cat("CartesianComputedTorque: 'directions' has ", directions.size(),
+                                    " entries, expected ", m, " (the task dimension)"));
+  for (int i = 0; i < m; ++i)
+    if (directions[i] == 1) rows.push_back(i);
+  return rows;
+}
+
+}  // namespace
 
 Vec CartesianComputedTorque::torque(const ControlContext& ctx) {
   const Model& model = ctx.model;
@@ -129,20 +155,25 @@ Vec CartesianComputedTorque::torque(const ControlContext& ctx) {
   const Vec kv = detail::expandGain("CartesianComputedTorque", "kv", gains_.kv, m, "the task dimension");
   const detail::TaskTarget d = detail::taskTarget("CartesianComputedTorque", ctx.desired, m);
 
-  const Mat J = model.jacobian();          // (m x n)
+  // The controlled rows: S selects them from J, F* and Jdot qd; the others go to the null space.
+  const std::vector<int> rows = selectedRows(gains_.directions, m);
+  const Mat J = model.jacobian()(rows, Eigen::all);  // (k x n)
   const Mat M = model.massMatrix();        // (n x n)
   const Vec Cqd = model.coriolisTimesQdot();
   const Vec E = model.gravityTorque() - model.frictionTorque();  // g and the known friction
-  const Vec Fstar = d.xdd + kv.cwiseProduct(d.xd - model.taskVelocity()) +
-                    kp.cwiseProduct(detail::taskError(model, d.x));  // (m)
+  const Vec FstarAll = d.xdd + kv.cwiseProduct(d.xd - model.taskVelocity()) +
+                       kp.cwiseProduct(detail::taskError(model, d.x, gains_.orientation));  // (m)
+  const Vec Fstar = FstarAll(rows);  // (k)
 
   const Mat MinvJt = M.llt().solve(J.transpose());  // M^-1 J^T (n x m)
   const detail::RobustTaskInertia L =
-      detail::invertTaskInertia(J * MinvJt, model.manipulability(), gains_.singularity);
+      detail::invertTaskInertia(J * MinvJt, static_cast<int>(rows.size()) == m ? model.manipulability()
+                                                                               : Eigen::JacobiSVD<Mat>(J).singularValues().prod(),
+                                gains_.singularity);
   monitor_.update(ctx, "CartesianComputedTorque", L.singular, L.detail);
 
   const Mat Jbar = MinvJt * L.projector;                      // M^-1 J^T Lambda (n x m)
-  const Vec JdotQd = jdot_.evaluate(model, gains_.jdot);      // (m)
+  const Vec JdotQd = jdot_.evaluate(model, gains_.jdot)(rows);  // (k)
   const Vec F = L.Lambda * (Fstar - JdotQd) + Jbar.transpose() * (Cqd + E);  // Lambda F* + mu + p
   const Mat NT = Mat::Identity(n, n) - J.transpose() * Jbar.transpose();      // N^T (n x n)
   Vec tau0 = Cqd + E;
