@@ -1,6 +1,8 @@
 // osclab_bench_lua: a computed-torque controller written in Lua against the built-in C++ one
 // (docs/performance.md). The two-link and the spatial arm, 10 s at 1 kHz along the via points of
-// osclab_bench, Kp 100, Kv 20, recording on, for each integrator a lab would choose; every run
+// osclab_bench, Kp 100, Kv 20, recording on, for each integrator a lab would choose; and the
+// 7-joint Panda under operational space control of its 6-D pose (F = Lambda F* + mu + p with a
+// null-space posture) along a pose path, written in Lua against the built-in one. Every run
 // goes through osclab.simulate in one lab-like Lua state (openOsclab). Prints CPU and wall us per
 // control step, simulated s per CPU s, the final-state error against a reference run (RK
 // Feldberg, accuracy 1e-12, steps <= 0.1 ms) and the difference between the Lua and C++ runs.
@@ -69,6 +71,43 @@ end
 return runs
 )lua";
 
+// The Panda's runs, with the same three entries. The Lua law is the built-in one's equation:
+// F = Lambda (xdd_d + Kv (xd_d - xdot) + Kp e - Jdot qd) + Jbar^T (C qd + g), e's angular rows the
+// rotation vector log(R_d R^T); tau = J^T F + N^T (C qd + g + M (Kp0 (q0 - q) - Kv0 qd)).
+const char* kPandaScript = R"lua(
+local D = ...
+local arm = osclab.panda_arm()
+local q0 = arm:pose("ready")
+local m0 = arm:model(q0)
+local x0, R0 = m0.x, m0.R
+local line = osclab.straight_line{ from = {x0[1], x0[2], x0[3]}, to = {x0[1] + 0.1, x0[2] - 0.1, x0[3] + 0.05},
+                                   duration = 0.5 * D }
+local path = osclab.pose_trajectory{ path = line, from = R0, to = osclab.exp_map{0.2, -0.3, 0.2} * R0,
+                                     duration = 0.5 * D }
+local kp, kv, kp0, kv0 = 100, 20, 25, 10
+local function osc(ctx)
+  local x, xd = ctx.x, ctx.x_d
+  local eo = osclab.orientation_error(osclab.exp_map{xd[4], xd[5], xd[6]}, ctx.R)
+  local e = vec{xd[1] - x[1], xd[2] - x[2], xd[3] - x[3], eo[1], eo[2], eo[3]}
+  local Lambda, Jt = ctx.Lambda, ctx.J:transpose()
+  local JbarT = (ctx.M:inverse() * Jt * Lambda):transpose()
+  local F = Lambda * (ctx.xdd_d + kv * (ctx.xd_d - ctx.xdot) + kp * e - ctx.Jdqd) + JbarT * (ctx.Cqd + ctx.g)
+  local tau0 = ctx.Cqd + ctx.g + ctx.M * (kp0 * (q0 - ctx.q) - kv0 * ctx.qd)
+  return Jt * F + (mat.identity(7) - Jt * JbarT) * tau0
+end
+local builtin = osclab.cartesian_computed_torque{ kp = kp, kv = kv, posture = q0, posture_kp = kp0, posture_kv = kv0 }
+local function run(controller, integrator, extra)
+  local o = { plant = arm, q0 = q0, duration = D, trajectory = path, integrator = integrator, controller = controller }
+  for k, v in pairs(extra or {}) do o[k] = v end
+  return osclab.simulate(o)
+end
+return {
+  lua = function(integrator) return run(osc, integrator) end,
+  cpp = function(integrator) return run(builtin, integrator) end,
+  reference = function() return run(builtin, "runge_kutta_feldberg", { accuracy = 1e-12, max_step = 1e-4 }) end,
+}
+)lua";
+
 struct Run {
   double cpu = 0, wall = 0;
   std::vector<double> q, qd;
@@ -114,16 +153,16 @@ double difference(const Run& a, const Run& b) {
   return d;
 }
 
-void benchArm(lua_State* L, const char* which, double duration) {
+/// Runs `script` (duration, which) for its runs table, and prints the table of its runs.
+void benchArm(lua_State* L, const char* script, const char* which, const char* controller, double duration) {
   const double steps = duration * 1000;
-  if (luaL_loadbuffer(L, kScript, std::strlen(kScript), "=bench_lua") != LUA_OK) die(L);
+  if (luaL_loadbuffer(L, script, std::strlen(script), "=bench_lua") != LUA_OK) die(L);
   lua_pushnumber(L, duration);
   lua_pushstring(L, which);
   if (lua_pcall(L, 2, 1, 0) != LUA_OK) die(L);
   const int runsIdx = lua_gettop(L);
   const Run reference = timedRun(L, runsIdx, "reference", "", 1);
-  std::printf("\n== %s arm, %g s at 1 kHz, computed torque (Kp 100, Kv 20), recording on, via osclab.simulate ==\n",
-              which, duration);
+  std::printf("\n== %s arm, %g s at 1 kHz, %s, recording on, via osclab.simulate ==\n", which, duration, controller);
   std::printf("reference: runge_kutta_feldberg, accuracy 1e-12, max_step 1e-4, C++ controller\n");
   std::printf("%-22s %-10s %10s %10s %10s %9s %11s\n", "integrator", "controller", "us/step", "wall us", "sim s/s",
               "samples", "final err");
@@ -158,8 +197,14 @@ int main(int argc, char** argv) {
   std::printf("osclab_bench_lua: best of 3 runs by process CPU time; wall time beside it\n");
   std::printf("C++ = the built-in osclab.computed_torque{kp = 100, kv = 20}; Lua = function(ctx) returning\n"
               "ctx.M * (ctx.qdd_d + kv * (ctx.qd_d - ctx.qd) + kp * (ctx.q_d - ctx.q)) + ctx.Cqd + ctx.g\n");
-  benchArm(L, "two_link", duration);
-  benchArm(L, "spatial", duration);
+  const char* ct = "computed torque (Kp 100, Kv 20)";
+  benchArm(L, kScript, "two_link", ct, duration);
+  benchArm(L, kScript, "spatial", ct, duration);
+  std::printf("\nPanda: C++ = the built-in osclab.cartesian_computed_torque{kp = 100, kv = 20, posture = ready, ...};\n"
+              "Lua = the same law as a Lua function over ctx.Lambda, ctx.J, ctx.M, ctx.R (kPandaScript)\n");
+  benchArm(L, kPandaScript, "panda (7 joints)",
+           "operational space control of the pose (Kp 100, Kv 20, posture Kp0 25, Kv0 10) along a line with a slerp",
+           duration);
   lua_close(L);
   return 0;
 }

@@ -29,7 +29,7 @@ TEST_CASE("option tables reject unknown keys, listing the valid ones", "[lua][er
                     "mean 'q_std'?; valid fields: q_std, qd_std, seed)");
   CHECK_THROWS_WITH(lua.run("osclab.inverse_jacobian{ kp = 1, kv = 1, singularity = { methd = 'none' } }"),
                     Contains("(option 'singularity': unknown field 'methd'; did you mean 'method'?; valid fields: "
-                             "method, max_damping, threshold, eigenvalue_floor)"));
+                             "method, max_damping, threshold, eigenvalue_floor, max_condition)"));
   CHECK_THROWS_WITH(lua.run("osclab.arm{ links = { { length = 1, mass = 1, mas = 2 } } }"),
                     Contains("(links[1]: unknown field 'mas'; did you mean 'mass'?"));
   CHECK_THROWS_WITH(lua.run("osclab.simulate{ arm, ct }"),
