@@ -16,11 +16,12 @@ namespace {
 const char* kHelp = R"(osclab: operational space control labs over a Simbody plant, scripted in Lua
 
 usage:
-  osclab LAB.lua [--solution FILE] [--out DIR] [--no-report] [lab arguments]
+  osclab LAB.lua [--solution FILE] [--out DIR] [--no-report] [--verbose] [lab arguments]
       Practice run: runs every experiment of the lab with your solution (or, without
       --solution, the lab's reference solution), prints a table of their metrics and the
       visible checks with their points, and writes plots, CSVs and report.html (one page
       with all of it and an animation of every run; --no-report: none) to out/<lab id>/.
+      --verbose adds the lab's own traceback to an error in the lab's code.
       Lab arguments are words after the lab (key=value reaches the script as
       osclab.args.key); put them after -- if they start with '-'.
   osclab grade LAB.lua SUBMISSION [--json FILE] [--junit FILE] [--out DIR] [--no-report] [--jobs N]
@@ -129,9 +130,11 @@ ParsedCommandLine parsePractice(const std::vector<std::string>& args) {
       if (!value("--out", c.out)) return answered(kUsage);
     } else if (a == "--no-report") {
       c.noReport = true;
+    } else if (a == "--verbose") {
+      c.verbose = true;
     } else if (!a.empty() && a[0] == '-' && a != "-") {
       return answered(usageError("osclab", "unknown option '" + a +
-                                               "' (expected --solution FILE, --out DIR, --no-report, --help or --version; lab "
+                                               "' (expected --solution FILE, --out DIR, --no-report, --verbose, --help or --version; lab "
                                                "arguments that start with '-' go after --)"));
     } else if (c.lab.empty()) {
       c.lab = a;

@@ -26,6 +26,7 @@ constexpr int kDone = 0, kChecksFailed = 1, kUsage = 2, kGraderError = 3, kInter
 struct PracticeCommand {
   std::string lab, solution, out;
   bool noReport = false;  // --no-report: no report.html
+  bool verbose = false;  // --verbose: the lab's own traceback under a lab error
   std::vector<std::string> labArgs;
 };
 

@@ -116,6 +116,7 @@ int run(const PracticeCommand& c) {
   o.outputDirectory = c.out;
   o.colour = colourOut();
   o.report = !c.noReport;
+  o.verbose = c.verbose;
   return practiceRun(*loaded, o, std::cout, std::cerr);
 }
 

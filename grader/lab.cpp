@@ -18,6 +18,7 @@
 #include <sstream>
 
 #include "grader/mutants.hpp"
+#include "grader/student_state.hpp"
 #include "grader/untrusted.hpp"
 #include "lua_bindings/osclab_lua.hpp"
 
@@ -636,6 +637,29 @@ std::string readLabScript(const std::string& path, const std::string& display) {
 
 }  // namespace
 
+namespace {
+
+// A declared function that the reference solution lacks would fail every check that uses it, for
+// every student: the lab's mistake, said when the lab loads. A reference that does not load is
+// left to its runs (a grader error there, with the reference's own message).
+void checkReferenceDefinesFunctions(const Lab& lab, const Reader& r) {
+  std::error_code ec;
+  if (lab.solution.empty() || !fs::is_regular_file(lab.solution, ec)) return;
+  StudentState reference;
+  try {
+    reference.load(lab.solution, displayPath(lab.solution));
+  } catch (const std::exception&) {
+    return;
+  }
+  for (std::size_t i = 0; i < lab.functions.size(); ++i)
+    if (!reference.has(lab.functions[i].name))
+      r.fail("functions[" + std::to_string(i + 1) + "]",
+             "the reference solution " + displayPath(lab.solution) + " does not define '" + lab.functions[i].name +
+                 "' (it should return a table with every declared function)");
+}
+
+}  // namespace
+
 std::unique_ptr<Lab> Lab::load(const std::string& path, const std::vector<std::string>& labArguments) {
   std::unique_ptr<Lab> lab(new Lab());
   lab->path_ = path;
@@ -717,11 +741,16 @@ std::unique_ptr<Lab> Lab::load(const std::string& path, const std::vector<std::s
 
   r.list(t, "functions", "osclab.lab.", true, [&](int i) {
     const std::string where = "functions[" + std::to_string(i) + "]";
-    r.allowKeys(-1, where, {"name", "receives", "returns", "points"});
+    r.allowKeys(-1, where, {"name", "receives", "returns", "result", "points"});
     StudentFunction f;
     f.name = r.string(-1, "name", where, true);
     f.receives = r.string(-1, "receives", where, false);
     f.returns = r.string(-1, "returns", where, false);
+    f.result = r.string(-1, "result", where, false);
+    static const std::set<std::string> kinds{"number", "vector", "matrix", "table", "boolean", "string"};
+    if (!f.result.empty() && !kinds.count(f.result))
+      r.fail(where + ".result", "expected \"number\", \"vector\", \"matrix\", \"table\", \"boolean\" or \"string\", got \"" +
+                                    f.result + "\"");
     f.points = r.number(-1, "points", where, false, -1);
     if (!std::regex_match(f.name, std::regex("[A-Za-z_][A-Za-z0-9_]*")))
       r.fail(where + ".name", "expected a Lua name, got \"" + f.name + "\"");
@@ -858,6 +887,7 @@ std::unique_ptr<Lab> Lab::load(const std::string& path, const std::vector<std::s
     os << "the functions declare " << declared << " points in all but the checks give " << lab->totalPoints();
     r.fail("osclab.lab.functions", os.str());
   }
+  checkReferenceDefinesFunctions(*lab, r);
   lua_settop(L, 0);
   return lab;
 }

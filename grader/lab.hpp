@@ -25,6 +25,10 @@ class LabError : public std::runtime_error {
 
 struct StudentFunction {
   std::string name, receives, returns;
+  /// The kind of value it must return ("number", "vector", "matrix", "table", "boolean",
+  /// "string"), or "" when the lab does not say: checked on every call, so a wrong kind is
+  /// reported as the student's ("damped_inverse (my04.lua:7) returned a table; expected a matrix").
+  std::string result;
   double points = -1;  // < 0: not declared
 };
 

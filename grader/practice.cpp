@@ -44,6 +44,12 @@ std::string indent(const std::string& text, const std::string& p) {
   return out;
 }
 
+// A reason without the lab's traceback, unless asked for (--verbose).
+std::string firstLine(const std::string& reason, bool verbose) {
+  const auto p = reason.find("\nstack traceback:");
+  return verbose || p == std::string::npos ? reason : reason.substr(0, p);
+}
+
 double summaryNumber(const Json& s, const char* key) {
   auto it = s.find(key);
   return it == s.end() ? std::nan("") : jsonNumber(*it);
@@ -215,9 +221,6 @@ int practiceRun(const Lab& lab, const PracticeOptions& options, std::ostream& ou
     if (!r.ok) {
       if (r.studentFault) allRan = false;
       if (r.graderFault()) labFailed = true;
-      std::string note = ex.name + ": " + (r.kind.empty() ? "" : r.kind + ": ") + r.error;
-      if (!r.studentFault && !r.traceback.empty()) note += "\n" + r.traceback;
-      notes.push_back(note);
     }
     if (!r.printed.empty())
       notes.push_back(ex.name + ": your code printed:\n" + indent(r.printed.substr(0, 1500), "  "));
@@ -234,8 +237,48 @@ int practiceRun(const Lab& lab, const PracticeOptions& options, std::ostream& ou
     for (std::size_t c = 0; c < rows[r].size(); ++c) out << " " << pad(rows[r][c], width[c] + 1);
     out << "\n";
   }
+  // Each error once, however many runs it stopped, with the visible checks it cost.
+  struct Failure {
+    std::string text, traceback;
+    std::vector<std::string> runNames, checks;
+    double points = 0;
+  };
+  std::vector<Failure> failures;
+  auto failureOf = [&](const RunRecord& r) -> Failure& {
+    const std::string text = (r.kind.empty() ? "" : r.kind + ": ") + r.error;
+    for (Failure& f : failures)
+      if (f.text == text) return f;
+    failures.push_back(Failure{text, r.studentFault ? "" : r.traceback, {}, {}, 0});
+    return failures.back();
+  };
+  for (const RunKey* k : runKeys) {
+    const RunRecord& r = runs.at(k->key());
+    if (r.ok || r.interrupted()) continue;
+    failureOf(r).runNames.push_back(k->name);
+  }
+  for (int i : visible) {
+    const Check& c = lab.checks[static_cast<std::size_t>(i)];
+    const RunRecord& r = runs.at(lab.runOf(c).key());
+    if (r.ok || r.interrupted()) continue;
+    Failure& f = failureOf(r);
+    f.checks.push_back(c.name);
+    f.points += c.points;
+  }
+  for (const Failure& f : failures) {
+    std::string note;
+    for (const std::string& n : f.runNames) note += (note.empty() ? "" : ", ") + n;
+    note += ": " + f.text;
+    if (!f.checks.empty()) {
+      note += "\nthis cost " + std::to_string(f.checks.size()) + (f.checks.size() == 1 ? " check" : " checks") + " (" +
+              fmtPoints(f.points) + " points):";
+      for (const std::string& c : f.checks) note += " '" + c + "'" + (&c == &f.checks.back() ? "" : ",");
+    }
+    if (!f.traceback.empty()) note += options.verbose ? "\n" + f.traceback : "\n(osclab ... --verbose shows the lab's traceback)";
+    out << "\n" << indent(note, "  ");
+    page.notes.push_back(note);
+  }
   for (const std::string& n : notes) out << "\n" << indent(n, "  ");
-  page.notes = notes;
+  page.notes.insert(page.notes.end(), notes.begin(), notes.end());
 
   // The lab's own summary lines.
   if (lab.summaryRef != LUA_NOREF) {
@@ -288,11 +331,15 @@ int practiceRun(const Lab& lab, const PracticeOptions& options, std::ostream& ou
     const RunKey k = lab.runOf(c);
     const auto ref = refs.find(k.key());
     CheckVerdict v = judge(lab, i, runs.at(k.key()), ref == refs.end() ? nullptr : &ref->second);
+    const RunRecord& mine = runs.at(k.key());
+    const bool runFailed = !mine.ok && !mine.interrupted();  // its error is printed once, above
     if (v.graderProblem) {
       // Not the solution's doing: shown as not graded, never as a failure.
       notGradedPoints += v.maxScore;
       out << "  " << yellow << "----" << off << "  " << pad("-/" + fmtPoints(v.maxScore), 7) << c.name << "\n"
-          << indent("not graded: grader error: " + v.graderReason, "        ");
+          << indent(runFailed ? "not graded: run '" + k.name + "' failed in the lab's or the grader's code (above)"
+                              : "not graded: grader error: " + firstLine(v.graderReason, options.verbose),
+                    "        ");
       page.checks.push_back({"----", "-/" + fmtPoints(v.maxScore), c.name, "not graded: grader error: " + v.graderReason});
       continue;
     }
@@ -303,7 +350,12 @@ int practiceRun(const Lab& lab, const PracticeOptions& options, std::ostream& ou
     std::string pts = fmtPoints(v.score) + "/" + fmtPoints(v.maxScore);
     out << "  " << (v.passed ? green : partial ? yellow : red) << (v.passed ? "PASS" : partial ? "PART" : "FAIL") << off
         << "  " << pad(pts, 7) << c.name << "\n";
-    if (!v.passed && !v.output.empty()) out << indent(v.output, "        ");
+    if (runFailed)
+      out << indent((c.message.empty() ? "" : "Test Failed: " + c.message + "\n") + "not run: run '" + k.name +
+                        "' stopped with the error above",
+                    "        ");
+    else if (!v.passed && !v.output.empty())
+      out << indent(v.output, "        ");
     page.checks.push_back({v.passed ? "PASS" : partial ? "PART" : "FAIL", pts, c.name, v.passed ? "" : v.output});
   }
   if (hiddenCount)

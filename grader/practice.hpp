@@ -14,6 +14,7 @@ struct PracticeOptions {
   std::string solution;         // --solution FILE; empty: the lab's reference solution
   std::string outputDirectory;  // --out DIR; empty: out/<lab id>
   bool colour = false;
+  bool verbose = false;         // --verbose: the lab's traceback under a lab error
   int jobs = 0;                 // runs at a time (0: one per core, defaultJobs()); same output for any
   bool report = true;           // write report.html into the output folder (--no-report: false)
 };

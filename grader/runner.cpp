@@ -24,6 +24,7 @@
 #include "grader/student_state.hpp"
 #include "grader/worker.hpp"
 #include "lua_bindings/bindings.hpp"
+#include "lua_bindings/matrix.hpp"
 #include "lua_bindings/osclab_lua.hpp"
 #include "report/animation.hpp"
 
@@ -90,14 +91,65 @@ struct StudentProxy {
   RunProbe* probe = nullptr;
 };
 
+// What a value is, as a student would say it: "a table", "nothing (nil)", "a 3x2 matrix".
+std::string describeValue(lua_State* L, int idx) {
+  if (lua::MatrixData* v = lua::testVector(L, idx))
+    return "a vector of " + std::to_string(v->rows) + (v->rows == 1 ? " value" : " values");
+  if (lua::MatrixData* m = lua::testMatrix(L, idx))
+    return "a " + std::to_string(m->rows) + "x" + std::to_string(m->cols) + " matrix";
+  switch (lua_type(L, idx)) {
+    case LUA_TNIL: return "nothing (nil)";
+    case LUA_TTABLE: return "a table";
+    case LUA_TNUMBER: return "a number";
+    case LUA_TBOOLEAN: return std::string("a boolean (") + (lua_toboolean(L, idx) ? "true" : "false") + ")";
+    case LUA_TSTRING: return "a string";
+    default: return std::string("a ") + luaL_typename(L, idx);
+  }
+}
+
+// Whether the value at idx is of the declared kind (StudentFunction::result). A vector may also
+// be an n x 1 matrix or a list of numbers, as everywhere in the API (lua::toVector).
+bool ofKind(lua_State* L, int idx, const std::string& kind) {
+  if (kind == "vector") {
+    Vec v;
+    std::string ignored;
+    return lua::toVector(L, idx, v, ignored);
+  }
+  if (kind == "matrix") return lua::testMatrix(L, idx) != nullptr;
+  if (kind == "number") return lua_type(L, idx) == LUA_TNUMBER;
+  if (kind == "table") return lua_type(L, idx) == LUA_TTABLE;
+  if (kind == "boolean") return lua_type(L, idx) == LUA_TBOOLEAN;
+  if (kind == "string") return lua_type(L, idx) == LUA_TSTRING;
+  return true;
+}
+
+const char* kindHint(const std::string& kind) {
+  if (kind == "vector") return "build one with vec{...}";
+  if (kind == "matrix") return "build one with mat{...}";
+  if (kind == "table") return "a table of named fields, { name = value, ... }";
+  return "";
+}
+
 int callStudentFunction(lua_State* L) {
   auto* proxy = static_cast<StudentProxy*>(lua_touserdata(L, lua_upvalueindex(1)));
   const char* name = lua_tostring(L, lua_upvalueindex(2));
+  const StudentFunction* declared = static_cast<const StudentFunction*>(lua_touserdata(L, lua_upvalueindex(3)));
   const int nargs = lua_gettop(L);
   bool failed = false;
   if (proxy->probe) proxy->probe->inStudent = 1;
   try {
     proxy->state->call(L, name, nargs);
+    if (declared && !declared->result.empty() && !ofKind(L, -1, declared->result)) {
+      // The lab would fail on it somewhere inside its own code: say it here, as the student's.
+      const std::string where = proxy->state->definedAt(name);
+      const std::string what = "a " + declared->result;
+      std::string hint = kindHint(declared->result);
+      throw StudentError(StudentError::Kind::BadResult,
+                         std::string(name) + " (" + (where.empty() ? proxy->display : where) + ") returned " +
+                             describeValue(L, -1) + "; expected " + what +
+                             (declared->returns.empty() ? "" : " (" + declared->returns + ")") +
+                             (hint[0] ? std::string(": ") + hint : std::string()));
+    }
   } catch (const StudentError& e) {
     proxy->lastError = e.what();
     proxy->lastKind = e.kindName();
@@ -148,7 +200,11 @@ void pushStudentTable(lua_State* L, const Lab& lab, StudentProxy* proxy, const S
   for (const StudentFunction& f : lab.functions) {
     lua_pushlightuserdata(L, proxy);
     lua_pushstring(L, f.name.c_str());
-    lua_pushcclosure(L, callStudentFunction, 2);
+    lua_pushlightuserdata(L, const_cast<StudentFunction*>(&f));
+    lua_pushcclosure(L, callStudentFunction, 3);
+    // A student function used as a controller is named in messages by its name and line.
+    const std::string where = proxy->state->definedAt(f.name);
+    lua::nameFunction(L, -1, f.name + " (" + (where.empty() ? solution.display : where) + ")");
     lua_setfield(L, -2, f.name.c_str());
     declared += (declared.empty() ? "" : ", ") + f.name;
   }
@@ -622,7 +678,8 @@ CheckVerdict judge(const Lab& lab, int checkIndex, const RunRecord& student, con
   CheckVerdict v;
   v.index = checkIndex;
   v.maxScore = c.points;
-  const std::string failHead = "Test Failed: " + (c.message.empty() ? c.name : c.message);
+  // The check's name is shown beside its verdict already: without a message, not again here.
+  const std::string failHead = c.message.empty() ? "Test Failed" : "Test Failed: " + c.message;
   auto withPrinted = [&](std::string s) {
     if (!student.printed.empty()) {
       std::string p = student.printed.substr(0, 2000);
@@ -696,8 +753,8 @@ CheckVerdict judge(const Lab& lab, int checkIndex, const RunRecord& student, con
   } else if (fraction > 0) {
     char pct[32];
     std::snprintf(pct, sizeof pct, "%.0f%%", fraction * 100);
-    v.output = withPrinted("Partial credit (" + std::string(pct) + "): " +
-                           (c.message.empty() ? c.name : c.message) + (detail.empty() ? "" : "\n" + detail));
+    v.output = withPrinted("Partial credit (" + std::string(pct) + ")" + (c.message.empty() ? "" : ": " + c.message) +
+                           (detail.empty() ? "" : "\n" + detail));
   } else {
     v.output = withPrinted(failHead + (detail.empty() ? "" : "\n" + detail));
   }

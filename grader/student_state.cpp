@@ -458,8 +458,9 @@ void appendEscaped(Impl* I, const char* s, std::size_t n) {
   }
 }
 
-// print(...) like Lua's, into the captured output; values other than strings, numbers, booleans
-// and nil print as their type name (no __tostring or __name is called).
+// print(...) like Lua's, into the captured output. Vectors and matrices print as tostring shows
+// them (vec{ 1, 2 }, bounded by the API's own formatting); other values than strings, numbers,
+// booleans and nil print as their type name (no __tostring or __name of the student's is called).
 int sandboxPrint(lua_State* L) {
   Impl* I = implOf(L);
   const int n = lua_gettop(L);
@@ -474,9 +475,16 @@ int sandboxPrint(lua_State* L) {
         s = lua_tolstring(L, -1, &len);  // converts the copy, not the argument
         break;
       case LUA_TBOOLEAN: s = lua_toboolean(L, i) ? "true" : "false"; len = std::strlen(s); break;
+      case LUA_TUSERDATA:
+        if (lua::testVector(L, i) || lua::testMatrix(L, i)) {
+          s = luaL_tolstring(L, i, &len);  // the API's __tostring (host metatables are locked)
+          break;
+        }
+        [[fallthrough]];
       default: s = lua_typename(L, lua_type(L, i)); len = std::strlen(s); break;
     }
     appendEscaped(I, s, len);
+    lua_settop(L, n);  // the converted copy, if any
   }
   appendEscaped(I, "\n", 1);
   return 0;
@@ -1370,6 +1378,25 @@ bool StudentState::has(const std::string& function) const {
   const bool found = isCallable(I->L, -1);
   lua_pop(I->L, 2);
   return found;
+}
+
+std::string StudentState::definedAt(const std::string& function) const {
+  Impl* I = impl_.get();
+  if (I->solutionRef == LUA_NOREF) return "";
+  HostSection host(I);
+  lua_State* L = I->L;
+  lua_rawgeti(L, LUA_REGISTRYINDEX, I->solutionRef);
+  lua_pushlstring(L, function.data(), function.size());
+  lua_rawget(L, -2);
+  std::string where;
+  if (lua_type(L, -1) == LUA_TFUNCTION && !lua_iscfunction(L, -1)) {
+    lua_Debug ar;
+    lua_pushvalue(L, -1);
+    if (lua_getinfo(L, ">S", &ar) && ar.linedefined > 0)
+      where = I->displayName + ":" + std::to_string(ar.linedefined);
+  }
+  lua_pop(L, 2);
+  return where;
 }
 
 std::vector<std::string> StudentState::functions() const {

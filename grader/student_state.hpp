@@ -76,6 +76,9 @@ class StudentState {
   /// The same for a solution's text already read (by the grader, once: grader/submission.hpp).
   void loadSource(const std::string& source, const std::string& displayName);
   bool has(const std::string& function) const;
+  /// Where the solution defines `function`: "my04.lua:7" (its first line), or "" when it is not
+  /// a Lua function of the solution's file.
+  std::string definedAt(const std::string& function) const;
   std::vector<std::string> functions() const;
 
   /// Calls the solution's `function` with the top `nargs` values of `from`'s stack (popped,

@@ -176,7 +176,7 @@ return osclab.lab{
   solution = "../solutions/01_alpha_beta.lua",
 
   functions = {
-    { name = "alpha_beta", receives = "ctx: x = ctx.q[1], xd = ctx.qd[1], x_d, xd_d, xdd_d; gains kp, kv, m, b, q (the model)",
+    { name = "alpha_beta", result = "vector", receives = "ctx: x = ctx.q[1], xd = ctx.qd[1], x_d, xd_d, xdd_d; gains kp, kv, m, b, q (the model)",
       returns = "f: the force, a vector of 1 [N]", points = 10 },
   },
 

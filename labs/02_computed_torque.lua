@@ -142,7 +142,7 @@ return osclab.lab{
   solution = "../solutions/02_computed_torque.lua",
 
   functions = {
-    { name = "computed_torque", receives = "ctx: q, qd, q_d, qd_d, qdd_d, M, Cqd, g, gains.kp, gains.kv",
+    { name = "computed_torque", result = "vector", receives = "ctx: q, qd, q_d, qd_d, qdd_d, M, Cqd, g, gains.kp, gains.kv",
       returns = "tau: joint torques, vector (2) [N m]", points = 10 },
   },
 

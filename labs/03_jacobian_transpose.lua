@@ -221,9 +221,9 @@ return osclab.lab{
   solution = "../solutions/03_jacobian_transpose.lua",
 
   functions = {
-    { name = "jacobian", receives = "q: joint angles (2), l1, l2: link lengths [m]",
+    { name = "jacobian", result = "matrix", receives = "q: joint angles (2), l1, l2: link lengths [m]",
       returns = "J: the 2x2 Jacobian", points = 2 },
-    { name = "jacobian_transpose",
+    { name = "jacobian_transpose", result = "vector",
       receives = "ctx: q, qd, x, xdot, x_d, J, g; gains stiffness, damping, joint_damping, gravity_compensation",
       returns = "tau: joint torques, vector (2) [N m]", points = 10 },
   },

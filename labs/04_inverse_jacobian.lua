@@ -194,9 +194,9 @@ return osclab.lab{
   solution = "../solutions/04_inverse_jacobian.lua",
 
   functions = {
-    { name = "damped_inverse", receives = "J: an m x n matrix, lambda: damping [m]",
+    { name = "damped_inverse", result = "matrix", receives = "J: an m x n matrix, lambda: damping [m]",
       returns = "J*: the n x m damped least-squares inverse", points = 3 },
-    { name = "inverse_jacobian",
+    { name = "inverse_jacobian", result = "vector",
       receives = "ctx: q, qd, x, xdot, x_d, xd_d, J, g; gains kp, kv, joint_damping, lambda",
       returns = "tau: joint torques, vector (2) [N m]", points = 7 },
   },

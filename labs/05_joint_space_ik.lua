@@ -261,11 +261,11 @@ return osclab.lab{
   solution = "../solutions/05_joint_space_ik.lua",
 
   functions = {
-    { name = "inverse_kinematics", receives = "x: tip position (2), arm: {l1, l2}, elbow_up: boolean",
+    { name = "inverse_kinematics", result = "vector", receives = "x: tip position (2), arm: {l1, l2}, elbow_up: boolean",
       returns = "q: joint angles (2), q2 <= 0 when elbow_up" },
-    { name = "joint_velocity", receives = "q_d (2), xd_d (2), arm",
+    { name = "joint_velocity", result = "vector", receives = "q_d (2), xd_d (2), arm",
       returns = "qd_d = J(q_d)^-1 xd_d (2)" },
-    { name = "joint_acceleration", receives = "q_d (2), qd_d (2), xdd_d (2), arm",
+    { name = "joint_acceleration", result = "vector", receives = "q_d (2), qd_d (2), xdd_d (2), arm",
       returns = "qdd_d = J^-1 (xdd_d - Jdot qd_d) (2)" },
   },
 

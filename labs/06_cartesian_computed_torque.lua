@@ -217,11 +217,11 @@ return osclab.lab{
   solution = "../solutions/06_cartesian_computed_torque.lua",
 
   functions = {
-    { name = "task_space_dynamics", receives = "M (2x2), Cqd (2), g (2), J (2x2), Jdqd (2)",
+    { name = "task_space_dynamics", result = "table", receives = "M (2x2), Cqd (2), g (2), J (2x2), Jdqd (2)",
       returns = "{ Hx = mat, Cx = vec, Ex = vec }" },
-    { name = "cartesian_computed_torque", receives = "ctx: x, xdot, x_d, xd_d, xdd_d, M, Cqd, g, J, Jdqd, gains.kp, gains.kv",
+    { name = "cartesian_computed_torque", result = "vector", receives = "ctx: x, xdot, x_d, xd_d, xdd_d, M, Cqd, g, J, Jdqd, gains.kp, gains.kv",
       returns = "tau: joint torques (2)" },
-    { name = "jdot_qd_finite_difference", receives = "q (2), qd (2), h [s], arm: {l1, l2}",
+    { name = "jdot_qd_finite_difference", result = "vector", receives = "q (2), qd (2), h [s], arm: {l1, l2}",
       returns = "Jdot qd by central differences (2)", points = 2 },
   },
 

@@ -263,9 +263,9 @@ return osclab.lab{
   limits   = { seconds = 180 },
 
   functions = {
-    { name = "cartesian_computed_torque", receives = "ctx: J, M, Cqd, g, Jdqd, Lambda, x, xdot, x_d, xd_d, xdd_d, gains",
+    { name = "cartesian_computed_torque", result = "vector", receives = "ctx: J, M, Cqd, g, Jdqd, Lambda, x, xdot, x_d, xd_d, xdd_d, gains",
       returns = "tau (2)", points = 7 },
-    { name = "predicted_steady_state_error", receives = "controller name, { J, Mhat, dg, kp }",
+    { name = "predicted_steady_state_error", result = "vector", receives = "controller name, { J, Mhat, dg, kp }",
       returns = "error vector (2): joint for joint laws, task otherwise", points = 8 },
   },
   experiments = experiments,

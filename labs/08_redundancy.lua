@@ -220,10 +220,10 @@ return osclab.lab{
   solution = "../solutions/08_redundancy.lua",
 
   functions = {
-    { name = "task_inertia", receives = "J (2x3), M (3x3)", returns = "Lambda (2x2)" },
-    { name = "dynamically_consistent_inverse", receives = "J, M, Lambda", returns = "Jbar (3x2)" },
-    { name = "null_space_projector", receives = "J, Jbar", returns = "N^T (3x3)" },
-    { name = "redundant_controller", receives = "ctx: q, qd, x, xdot, x_d, xd_d, xdd_d, M, Cqd, g, J, Jdqd, gains",
+    { name = "task_inertia", result = "matrix", receives = "J (2x3), M (3x3)", returns = "Lambda (2x2)" },
+    { name = "dynamically_consistent_inverse", result = "matrix", receives = "J, M, Lambda", returns = "Jbar (3x2)" },
+    { name = "null_space_projector", result = "matrix", receives = "J, Jbar", returns = "N^T (3x3)" },
+    { name = "redundant_controller", result = "vector", receives = "ctx: q, qd, x, xdot, x_d, xd_d, xdd_d, M, Cqd, g, J, Jdqd, gains",
       returns = "tau (3)" },
   },
 

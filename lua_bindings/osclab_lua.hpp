@@ -46,6 +46,11 @@ const ControlContext* toControlContext(lua_State* L, int idx);
 /// Ends the life of the context userdata at idx (the simulation calls this after each sample).
 void expireControlContext(lua_State* L, int idx);
 
+/// Names the function at idx for messages about it ("controller 'inverse_jacobian (my04.lua:15)'
+/// returned ..."): a C closure standing for a student's function has no Lua source to name it by.
+/// Kept in a weak table in the registry.
+void nameFunction(lua_State* L, int idx, const std::string& name);
+
 /// Copies a plain value (nil, boolean, number, string, vector, matrix, or a table of these, up to
 /// `maxDepth` levels and `maxItems` entries in all) from one state to another. Functions,
 /// userdata other than vectors and matrices, and tables with metatables are refused with a Lua

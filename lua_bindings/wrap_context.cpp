@@ -4,6 +4,7 @@
 // The per-sample path is kept lean: the context userdata, its gains table and the storage of the
 // model queries are reused from sample to sample; a query is evaluated on first access in a
 // sample; field names are resolved with one table lookup.
+#include <algorithm>
 #include <cmath>
 #include <cstring>
 #include <memory>
@@ -36,6 +37,41 @@ int fieldId(const char* key) {
   for (int i = 1; i < F_count; ++i)
     if (!std::strcmp(key, kFieldNames[i])) return i;
   return 0;
+}
+
+/// The field a student meant by another common name for the same quantity (the notes', Python's,
+/// or another toolbox's spelling), or "". Spelling alone misses these: 'xd' is closer to 'qd'.
+std::string meantField(const std::string& key) {
+  static const std::pair<const char*, const char*> kAliases[] = {
+      {"xd", "xdot"},        {"x_dot", "xdot"},      {"xdot_", "xdot"},     {"v", "xdot"},
+      {"dx", "xdot"},        {"qdot", "qd"},         {"q_dot", "qd"},       {"dq", "qd"},
+      {"qddot_d", "qdd_d"},   {"qdot_d", "qd_d"},    {"q_dot_d", "qd_d"},
+      {"xdot_d", "xd_d"},    {"x_dot_d", "xd_d"},    {"xddot_d", "xdd_d"},
+      {"q_des", "q_d"},      {"q_desired", "q_d"},   {"qd_des", "qd_d"},    {"x_des", "x_d"},
+      {"x_desired", "x_d"},  {"xd_des", "xd_d"},     {"target", "x_d"},     {"Jdot", "Jdqd"},
+      {"Jd", "Jdqd"},        {"Jdotqd", "Jdqd"},     {"Jdot_qd", "Jdqd"},   {"Jdqdot", "Jdqd"},
+      {"jacobian", "J"},     {"mass_matrix", "M"},   {"H", "M"},            {"C", "Cqd"},
+      {"Cq", "Cqd"},         {"coriolis", "Cqd"},    {"G", "g"},            {"gravity", "g"},
+      {"Hx", "Lambda"},      {"lambda", "gains.lambda' or 'Lambda"},   {"time", "t"},         {"n", "dof"},
+      {"gain", "gains"},     {"kp", "gains.kp"},     {"kv", "gains.kv"},    {"kd", "gains.kd"},
+  };
+  for (const auto& a : kAliases)
+    if (key == a.first) return a.second;
+  return "";
+}
+
+/// "a' or 'b" (closestMatch's form) as a list.
+std::vector<std::string> splitHints(const std::string& hints) {
+  std::vector<std::string> out;
+  const std::string sep = "' or '";
+  std::size_t start = 0;
+  while (!hints.empty()) {
+    const std::size_t p = hints.find(sep, start);
+    out.push_back(hints.substr(start, p == std::string::npos ? std::string::npos : p - start));
+    if (p == std::string::npos) break;
+    start = p + sep.size();
+  }
+  return out;
 }
 
 /// Pushes a model query that is not cached; false if `id` is not one.
@@ -202,7 +238,13 @@ int contextIndex(lua_State* L) {  // upvalue 1: name -> field id
   std::string key = lua_type(L, 2) == LUA_TSTRING ? lua_tostring(L, 2) : typeName(L, 2);
   std::vector<std::string> names(kFieldNames + 1, kFieldNames + F_count);
   // A hint only for keys of a name's length: the edit distance costs |key| * |name| steps.
-  std::string hint = key.size() <= 64 ? closestMatch(key, names) : "";
+  // The field meant first (xd -> xdot), then the fields spelt alike.
+  std::string hint = key.size() <= 64 ? meantField(key) : "";
+  if (key.size() <= 64) {
+    const std::vector<std::string> meant = splitHints(hint);
+    for (const std::string& h : splitHints(closestMatch(key, names)))
+      if (std::find(meant.begin(), meant.end(), h) == meant.end()) hint += (hint.empty() ? "" : "' or '") + h;
+  }
   if (key.size() > 64) key = key.substr(0, 64) + "...";
   throw LuaError(cat("Context has no field '", key, "'", hint.empty() ? "" : "; did you mean '" + hint + "'?",
                      " (fields: ", joinNames(names), ")"));
@@ -337,9 +379,18 @@ bool copyContext(lua_State* from, int idx, lua_State* to) {
 namespace {
 
 /// The name a user would recognise: the global holding the function, else where it is defined.
+constexpr const char* kFunctionNames = "osclab.function_names";
+
 std::string functionName(lua_State* L, int idx) {
   idx = lua_absindex(L, idx);
   std::string found;
+  if (lua_getfield(L, LUA_REGISTRYINDEX, kFunctionNames) == LUA_TTABLE) {
+    lua_pushvalue(L, idx);
+    if (lua_rawget(L, -2) == LUA_TSTRING) found = lua_tostring(L, -1);
+    lua_pop(L, 1);
+  }
+  lua_pop(L, 1);
+  if (!found.empty()) return found;
   lua_pushglobaltable(L);
   lua_pushnil(L);
   while (lua_next(L, -2)) {
@@ -360,6 +411,24 @@ std::string functionName(lua_State* L, int idx) {
 }
 
 }  // namespace
+
+void nameFunction(lua_State* L, int idx, const std::string& name) {
+  idx = lua_absindex(L, idx);
+  if (lua_getfield(L, LUA_REGISTRYINDEX, kFunctionNames) != LUA_TTABLE) {
+    lua_pop(L, 1);
+    lua_newtable(L);
+    lua_createtable(L, 0, 1);
+    lua_pushliteral(L, "k");
+    lua_setfield(L, -2, "__mode");
+    lua_setmetatable(L, -2);
+    lua_pushvalue(L, -1);
+    lua_setfield(L, LUA_REGISTRYINDEX, kFunctionNames);
+  }
+  lua_pushvalue(L, idx);
+  lua_pushlstring(L, name.data(), name.size());
+  lua_rawset(L, -3);
+  lua_pop(L, 1);
+}
 
 LuaFunctionController::LuaFunctionController(lua_State* L, int idx, int gainsIdx) : L_(L) {
   idx = lua_absindex(L, idx);
