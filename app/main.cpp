@@ -100,7 +100,11 @@ std::string sourceDir() {
 int run(const PracticeCommand& c) {
   std::unique_ptr<Lab> loaded;
   try {
-    loaded = Lab::load(c.lab, c.labArgs);
+    loaded = Lab::load(c.lab, c.labArgs, c.out);
+  } catch (const ScratchScript&) {
+    // A script with no lab in it (an example, an exploration) has run: that was all of it.
+    std::fflush(stdout);
+    return kDone;
   } catch (const LabError& e) {
     std::cerr << e.what() << "\n";
     return kUsage;

@@ -660,7 +660,8 @@ void checkReferenceDefinesFunctions(const Lab& lab, const Reader& r) {
 
 }  // namespace
 
-std::unique_ptr<Lab> Lab::load(const std::string& path, const std::vector<std::string>& labArguments) {
+std::unique_ptr<Lab> Lab::load(const std::string& path, const std::vector<std::string>& labArguments,
+                               const std::string& outputDirectory) {
   std::unique_ptr<Lab> lab(new Lab());
   lab->path_ = path;
   const std::string display = displayPath(path);
@@ -701,6 +702,7 @@ std::unique_ptr<Lab> Lab::load(const std::string& path, const std::vector<std::s
   }
   lua_setfield(L, -2, "args");
   lua_pop(L, 1);
+  lua::setOutputDirectory(L, outputDirectory.empty() ? "out/" + fs::path(path).stem().string() : outputDirectory);
 
   std::string error;
   const std::string chunkname = "@" + path;  // as luaL_loadfile names it
@@ -719,6 +721,8 @@ std::unique_ptr<Lab> Lab::load(const std::string& path, const std::vector<std::s
   lua_rawget(L, -2);
   const bool isDeclaration = lua_toboolean(L, -1);
   lua_pop(L, 2);
+  if (!isDeclaration && lua_isnil(L, t))
+    throw ScratchScript(display + ": the script must end with `return osclab.lab{ ... }`, it returned nothing");
   if (!isDeclaration)
     throw LabError(display + ": the script must end with `return osclab.lab{ ... }`, it returned " +
                    (lua_isnil(L, t) ? std::string("nothing") : "a " + r.typeOf(t)));

@@ -23,6 +23,14 @@ class LabError : public std::runtime_error {
   using std::runtime_error::runtime_error;
 };
 
+/// A script that ran to its end and returned nothing (no `return osclab.lab{...}`): a scratch
+/// script. `osclab script.lua` is then done (exit 0); where a lab is needed (grading) it is the
+/// LabError it derives from.
+class ScratchScript : public LabError {
+ public:
+  using LabError::LabError;
+};
+
 struct StudentFunction {
   std::string name, receives, returns;
   /// The kind of value it must return ("number", "vector", "matrix", "table", "boolean",
@@ -85,7 +93,10 @@ class Lab {
  public:
   /// Loads and runs the script in a new state with the osclab API, strict globals and
   /// `osclab.args` from `labArguments`; checks what osclab.lab{} declared. Throws LabError.
-  static std::unique_ptr<Lab> load(const std::string& path, const std::vector<std::string>& labArguments = {});
+  /// `outputDirectory`: where the script's own plots and CSVs go while it loads (a scratch
+  /// script's only run); empty: out/<script name>/.
+  static std::unique_ptr<Lab> load(const std::string& path, const std::vector<std::string>& labArguments = {},
+                                   const std::string& outputDirectory = "");
   ~Lab();
 
   lua_State* L() const { return L_; }

@@ -21,7 +21,7 @@ SimulationObserver& simulationObserver() {
 void setSimulationObserver(SimulationObserver observer) { simulationObserver() = std::move(observer); }
 
 void pushResult(lua_State* L, LuaResult&& r) {
-  newUserdata<LuaResult>(L, kResultType, 0, std::move(r));
+  newUserdata<LuaResult>(L, kResultType, 1, std::move(r));  // user value 1: the channels read so far
 }
 
 LuaResult* checkResult(lua_State* L, int idx) {
@@ -259,11 +259,29 @@ void pushChannel(lua_State* L, const Recording& rec, const std::string& name) {
   throw LuaError("Result has " + msg);
 }
 
+/// The channel `name` of the Result at index 1, copied into Lua once and then the same vector or
+/// matrix on every read: `for k = 1, #res.t do ... res.t[k] ... end` is linear, not quadratic.
+void pushCachedChannel(lua_State* L, const Recording& rec, const std::string& name) {
+  if (lua_getiuservalue(L, 1, 1) != LUA_TTABLE) {
+    lua_pop(L, 1);
+    lua_newtable(L);
+    lua_pushvalue(L, -1);
+    lua_setiuservalue(L, 1, 1);
+  }
+  if (lua_getfield(L, -1, name.c_str()) == LUA_TNIL) {
+    lua_pop(L, 1);
+    pushChannel(L, rec, name);
+    lua_pushvalue(L, -1);
+    lua_setfield(L, -3, name.c_str());
+  }
+  lua_remove(L, -2);
+}
+
 int resultChannel(lua_State* L) {
   LuaResult& r = selfResult(L);
   std::string key = checkString(L, 2);
   if (!r.result.recording.has(key)) unknownChannel(r, key, 2);
-  pushChannel(L, r.result.recording, key);
+  pushCachedChannel(L, r.result.recording, key);
   return 1;
 }
 
@@ -347,7 +365,7 @@ int resultIndex(lua_State* L) {  // upvalue 1: methods
   lua_pushvalue(L, 2);
   if (lua_rawget(L, -2) != LUA_TNIL) return 1;
   lua_pop(L, 2);
-  if (s.recording.has(key)) return pushChannel(L, s.recording, key), 1;
+  if (s.recording.has(key)) return pushCachedChannel(L, s.recording, key), 1;
   std::vector<std::string> names = {"status", "end_time", "reason", "metrics", "events", "saturated_samples",
                                     "final_q", "final_qd", "final_x", "wall_seconds", "integrator", "label", "plant", "samples",
                                     "channels", "rms_error", "max_error", "final_error", "settling_time", "overshoot",

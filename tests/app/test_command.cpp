@@ -173,3 +173,51 @@ TEST_CASE("osclab grade --gradebook grades a folder and prints plain progress li
   const std::string csv = readText(dir / "grades.csv");
   CHECK_THAT(csv, Contains("ann,") && Contains("ben,"));
 }
+
+TEST_CASE("a script that returns no lab is a scratch script: it runs, writes into out/<name>/, exits 0", "[app][scratch]") {
+  TempDir dir;
+  writeText(dir / "explore.lua",
+            "local res = osclab.simulate{ plant = osclab.two_link_arm(), controller = osclab.computed_torque{ kp = 100, kv = 20 },\n"
+            "  trajectory = osclab.set_point{ q = vec{ 0.4, 0.2 } }, duration = 0.5 }\n"
+            "print('samples', #res.t)\n"
+            "print(res:csv('run.csv'))\n");
+  Result r = runOsclab("explore.lua", dir.path.string());
+  INFO(r.out << r.err);
+  CHECK(r.code == 0);
+  CHECK(r.err.empty());
+  // 0.5 s at the default 1 kHz control rate: 501 samples, t = 0 included.
+  CHECK_THAT(r.out, Contains("samples\t501") && Contains("out/explore/run.csv"));
+  CHECK(std::filesystem::is_regular_file(dir / "out/explore/run.csv"));
+  // --out chooses the folder, as for a lab.
+  Result o = runOsclab("explore.lua --out elsewhere", dir.path.string());
+  CHECK(o.code == 0);
+  CHECK(std::filesystem::is_regular_file(dir / "elsewhere/run.csv"));
+  // Grading needs a lab: there it is still an error that says what is missing.
+  Result g = runOsclab("grade explore.lua explore.lua", dir.path.string());
+  CHECK(g.code == 2);
+  CHECK_THAT(g.err, Contains("explore.lua: the script must end with `return osclab.lab{ ... }`, it returned nothing"));
+}
+
+TEST_CASE("every example of docs/lua_api.md runs as it is with osclab example.lua", "[app][scratch][docs]") {
+  for (const char* doc : {"docs/lua_api.md"}) {  // (docs/plots.md shows fragments of a script)
+    std::istringstream in(readText(std::string(OSCLAB_SOURCE_TREE) + "/" + doc));
+    std::string line, code;
+    int number = 0, start = 0;
+    bool inside = false;
+    while (std::getline(in, line)) {
+      ++number;
+      if (!inside && line == "```lua") {
+        inside = true, start = number + 1, code.clear();
+      } else if (inside && line == "```") {
+        inside = false;
+        TempDir dir;
+        writeText(dir / "example.lua", code);
+        Result r = runOsclab("example.lua", dir.path.string(), "OSCLAB_GNUPLOT=/nonexistent");
+        INFO(doc << ":" << start << "\n" << code << "\n" << r.out << r.err);
+        CHECK(r.code == 0);
+      } else if (inside) {
+        code += line + "\n";
+      }
+    }
+  }
+}

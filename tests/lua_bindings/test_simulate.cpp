@@ -69,6 +69,22 @@ TEST_CASE("simulate with a built-in controller is the engine's run", "[lua][simu
   CHECK(lua.number("#res.events") == double(direct.events.size()));
 }
 
+TEST_CASE("a channel is copied once: every read is the same vector, equal to the engine's recording", "[lua][simulate]") {
+  LuaFixture lua;
+  lua.run(R"(
+    res = osclab.simulate{ plant = osclab.two_link_arm(), controller = osclab.computed_torque{ kp = 100, kv = 20 },
+                           trajectory = osclab.set_point{ q = {0.4, 0.2} }, duration = 0.2, rate = 500 }
+    -- The loop of the docs: one copy for the whole loop, however many reads.
+    sum = 0
+    for k = 1, #res.t do sum = sum + res.t[k] end
+  )");
+  CHECK(lua.number("(rawequal(res.t, res.t) and rawequal(res.q, res:channel('q'))) and 1 or 0") == 1);
+  // t_k = k h: the sum of 0, h, ..., 100 h at h = 2 ms is 2 ms * 100 * 101 / 2.
+  CHECK_THAT(lua.number("sum"), WithinAbs(0.002 * 100 * 101 / 2, 1e-12));
+  CHECK(lua.number("#res.t") == 101);
+  CHECK(lua.number("res.q[#res.t][1] == res.final_q[1] and 1 or 0") == 1);
+}
+
 TEST_CASE("a Lua computed torque reproduces makeComputedTorque to 1e-12", "[lua][simulate][controllers]") {
   // Same plant and gains; the plant may carry a payload the model does not know about, so the
   // runs are not trivial (the error does not vanish).
