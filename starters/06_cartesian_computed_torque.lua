@@ -36,7 +36,9 @@ end
 ---@param arm table       { l1 = ..., l2 = ... }
 ---@return osclab.Vec     Jdot qd (2)
 function M.jdot_qd_finite_difference(q, qd, h, arm)
-  -- Hint: write J(q) of the two-link arm as a local helper (see the handout).
+  -- Hint: write J(q) of the two-link arm as a local helper:
+  --   J = { { -l1 s1 - l2 s12, -l2 s12 }, { l1 c1 + l2 c12, l2 c12 } },  s12 = sin(q1 + q2), ...
+  -- (lab 03's handout, docs/labs/03_jacobian_transpose.md, "The two-link Jacobian").
   return vec{ 0, 0 }
 end
 
