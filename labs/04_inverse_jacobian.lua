@@ -116,8 +116,8 @@ local function singular_line(student, p, run)
     plain:plot_xy{ title = "Plain inverse: the line leaves the workspace", target = to, file = run.name .. "_plain_xy.png" }
     damped:plot_xy{ title = "Damped least squares: stretched out, waiting", target = to, file = run.name .. "_dls_xy.png" }
     osclab.plot{ results = { plain, damped }, channel = "qd", title = "Joint speeds", file = run.name .. "_qd.png" }
-    osclab.plot{ results = { plain, damped }, channel = "condition", title = "Condition number of J",
-                 file = run.name .. "_condition.png" }
+    osclab.plot{ results = { plain, damped }, channel = "condition", title = "Condition number of J (log scale)",
+                 log_y = true, file = run.name .. "_condition.png" }
     osclab.plot{ results = { plain, damped }, channel = "tau", title = "Applied torques (limit 50 N m)",
                  file = run.name .. "_tau.png" }
     plain:csv(run.name .. "_plain.csv")

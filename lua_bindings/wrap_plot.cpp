@@ -274,7 +274,7 @@ int pushOutcome(lua_State* L, const plot::PlotResult& res, bool text) {
 int timeSeries(lua_State* L, int selfArg, bool terminal) {
   const int arg = selfArg + 1;
   PlotOptions p = splitOptions(L, arg, true);
-  std::vector<const char*> keys = {"channel", "channels", "components", "x", "title"};
+  std::vector<const char*> keys = {"channel", "channels", "components", "x", "title", "log_y"};
   if (!selfArg) keys.push_back("results");
   if (terminal) {
     keys.insert(keys.end(), {"width", "height", "print"});
@@ -295,6 +295,7 @@ int timeSeries(lua_State* L, int selfArg, bool terminal) {
   spec.components = componentList(L, o, "components");
   spec.x = o.string("x", "t");
   spec.title = o.string("title", "");
+  spec.logY = o.boolean("log_y", false);
   std::vector<plot::Run> runs = runsOf(results);
   spec.runs = runs;
 

@@ -256,6 +256,7 @@ PlotResult plotTimeSeries(const TimeSeriesSpec& spec, const Output& output,
   // Time axis tight to the run; a margin above and below so that a constant q_d at the extreme
   // of the data is not hidden under the border.
   body << "set autoscale xfix\nset autoscale yfix\nset offsets 0, 0, graph 0.06, graph 0.06\n";
+  if (spec.logY) body << "set logscale y\nset format y '%.0e'\n";
   auto styleIndex = [&](size_t run, size_t ci) {
     return static_cast<int>(run * spec.channels.size() + ci + 1);
   };

@@ -90,6 +90,8 @@ struct TimeSeriesSpec {
   std::vector<int> components;        // 1-based components to show; empty: all
   std::string x = "t";                // abscissa channel (width 1)
   std::string title;
+  /// A logarithmic value axis (condition numbers, errors over decades); values <= 0 are left out.
+  bool logY = false;
 };
 
 /// The arm's joint positions at some recorded samples: joints[k] belongs to sample rows[k]

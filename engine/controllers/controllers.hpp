@@ -73,7 +73,8 @@ struct JacobianTransposeGains {
 /// Section 5: F = Hx F' + Cx + Ex, F' = xdd_d + Kv (xd_d - xdot) + Kp (x_d - x), tau = J^T F,
 /// in the general form Lambda = (J M^-1 J^T)^-1, mu = Jbar^T C qd - Lambda Jdot qd, p = Jbar^T g
 /// and, for a redundant arm, tau += N^T tau0 with N^T = I - J^T Jbar^T and
-/// tau0 = M (Kp0 (q_posture - q) - Kv0 qd) (dynamically consistent posture control).
+/// tau0 = M (Kp0 (q_posture - q) - Kv0 qd) + C qd + E (dynamically consistent posture control;
+/// C qd + E alone without a posture: see cartesian_computed_torque.hpp for why).
 struct CartesianComputedTorqueGains {
   Vec kp, kv;
   JdotSource jdot = JdotSource::Simbody;

@@ -282,6 +282,32 @@ TEST_CASE("the terminal plot returns gnuplot's text, title and legend included",
   CHECK(widest <= 90);
 }
 
+TEST_CASE("a log value axis shows every decade of a condition number from 1 to 1e10", "[plot][gnuplot]") {
+  if (!haveGnuplot()) {
+    WARN("gnuplot not installed: log-axis test skipped");
+    return;
+  }
+  // cond(t) = 10^(10 t) over t in [0, 1]: on a linear axis everything below 1e9 sits on the zero
+  // line (lab 04's spike is invisible); on a log axis each decade gets its own tick.
+  Recording r;
+  r.addChannel("t", "s", 1);
+  r.addChannel("condition", "", 1);
+  for (int k = 0; k <= 100; ++k) {
+    r.channel("t").data.push_back(k / 100.0);
+    r.channel("condition").data.push_back(std::pow(10.0, k / 10.0));
+  }
+  TimeSeriesSpec spec{{{"run", &r}}, {"condition"}, {}, "t", "condition"};
+  PlotResult linear = plotTimeSeries(spec, Output::toTerminal(90, 30));
+  spec.logY = true;
+  PlotResult log = plotTimeSeries(spec, Output::toTerminal(90, 30));
+  REQUIRE(linear.written());
+  REQUIRE(log.written());
+  for (const char* decade : {"1e+02", "1e+04", "1e+06", "1e+08"}) {
+    CHECK_THAT(log.text, Contains(decade));
+    CHECK_THAT(linear.text, !Contains(decade));
+  }
+}
+
 TEST_CASE("the XY stroboscope picture and an overlay of runs", "[plot][gnuplot]") {
   if (!haveGnuplot()) {
     WARN("gnuplot not installed: XY tests skipped");
