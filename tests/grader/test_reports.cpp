@@ -11,6 +11,7 @@ using namespace osclab::grader;
 using osclab::test::fixture;
 using osclab::test::TempDir;
 using Catch::Matchers::Contains;
+using Catch::Matchers::StartsWith;
 
 namespace {
 
@@ -115,7 +116,9 @@ TEST_CASE("JUnit XML is well formed with points in properties", "[reports][junit
     if (e.path == "testsuites/testsuite/testcase/failure") {
       ++failures;
       CHECK(e.attribute("type") == "check");
-      CHECK_THAT(e.attribute("message"), Contains("Test Failed:"));
+      // "Test Failed: <message>", or "Test Failed" alone for a check without a message (its name
+      // is the testcase's name already).
+      CHECK_THAT(e.attribute("message"), StartsWith("Test Failed"));
     }
     if (e.path == "testsuites/testsuite/testcase/properties/property" && e.attribute("name") == "max_points") ++points;
   }

@@ -141,7 +141,7 @@ TEST_CASE("plot options from Lua are checked, with errors naming the option and 
   // Errors that come before gnuplot is looked for: the same with or without it.
   CHECK_THAT(f.run("ct:plot{ 'q', file = 'q.png', colour = 'red' }"),
              StartsWith("test:1:") && Contains("unknown option 'colour'") &&
-                 Contains("valid options: channel, channels, components, x, title, file, size"));
+                 Contains("valid options: channel, channels, components, x, title, log_y, file, size"));
   CHECK_THAT(f.run("osclab.plot_xy{ results = { ct }, snapshot = 3, file = 'xy.png' }"),
              Contains("unknown option 'snapshot'; did you mean 'snapshots'?"));
   CHECK_THAT(f.run("ct:plot{ 'q', file = 'q.bmp' }"),
