@@ -21,13 +21,15 @@ for arg in "$@"; do
 done
 
 # Build and test dependencies, all from Debian 12's archive. Test-only: chromium (the report's
-# browser tests open report.html in headless Chromium) and libpng-dev (they decode its screenshots).
+# browser tests open report.html in headless Chromium), libpng-dev (they decode the screenshots),
+# xvfb, xauth and imagemagick (the --view test runs Simbody's visualizer on a virtual display
+# and captures it with `import`).
 packages=(
   build-essential cmake pkg-config ccache
   libsimbody-dev libeigen3-dev liblua5.4-dev lua5.4
   catch2 libcli11-dev nlohmann-json3-dev liburdfdom-dev
   gnuplot-nox zip unzip
-  chromium libpng-dev
+  chromium libpng-dev xvfb xauth imagemagick
 )
 
 missing=()

@@ -4,6 +4,8 @@
 
 #include <CLI/CLI.hpp>
 #include <algorithm>
+#include <cstdlib>
+#include <cstring>
 #include <filesystem>
 #include <iostream>
 
@@ -16,12 +18,13 @@ namespace {
 const char* kHelp = R"(osclab: operational space control labs over a Simbody plant, scripted in Lua
 
 usage:
-  osclab LAB.lua [--solution FILE] [--out DIR] [--no-report] [--verbose] [lab arguments]
+  osclab LAB.lua [--solution FILE] [--out DIR] [--no-report] [--verbose] [--view [--view-speed X]] [lab arguments]
       Practice run: runs every experiment of the lab with your solution (or, without
       --solution, the lab's reference solution), prints a table of their metrics and the
       visible checks with their points, and writes plots, CSVs and report.html (one page
       with all of it and an animation of every run; --no-report: none) to out/<lab id>/.
       --verbose adds the lab's own traceback to an error in the lab's code.
+      --view then plays the runs in Simbody's visualizer window (X times real time).
       Lab arguments are words after the lab (key=value reaches the script as
       osclab.args.key); put them after -- if they start with '-'.
   osclab grade LAB.lua SUBMISSION [--json FILE] [--junit FILE] [--out DIR] [--no-report] [--jobs N]
@@ -132,9 +135,26 @@ ParsedCommandLine parsePractice(const std::vector<std::string>& args) {
       c.noReport = true;
     } else if (a == "--verbose") {
       c.verbose = true;
+    } else if (a == "--view") {
+      c.view = true;
+    } else if (a == "--view-speed" || a.rfind("--view-speed=", 0) == 0) {
+      std::string text;
+      if (a == "--view-speed") {
+        if (i + 1 >= args.size())
+          return answered(usageError("osclab", "--view-speed: expected a number after it (1: real time, 0.25: slower), found nothing"));
+        text = args[++i];
+      } else {
+        text = a.substr(std::strlen("--view-speed="));
+      }
+      char* end = nullptr;
+      const double x = std::strtod(text.c_str(), &end);
+      if (text.empty() || *end != '\0' || !(x > 0 && x <= 10))
+        return answered(usageError("osclab", "--view-speed: expected a number above 0 and at most 10 (1: real time, "
+                                             "0.25: four times slower), got '" + text + "'"));
+      c.viewSpeed = x;
     } else if (!a.empty() && a[0] == '-' && a != "-") {
       return answered(usageError("osclab", "unknown option '" + a +
-                                               "' (expected --solution FILE, --out DIR, --no-report, --verbose, --help or --version; lab "
+                                               "' (expected --solution FILE, --out DIR, --no-report, --verbose, --view, --view-speed X, --help or --version; lab "
                                                "arguments that start with '-' go after --)"));
     } else if (c.lab.empty()) {
       c.lab = a;

@@ -27,6 +27,8 @@ struct PracticeCommand {
   std::string lab, solution, out;
   bool noReport = false;  // --no-report: no report.html
   bool verbose = false;  // --verbose: the lab's own traceback under a lab error
+  bool view = false;      // --view: play the runs in Simbody's visualizer
+  double viewSpeed = 1;   // --view-speed X (0 < X <= 10)
   std::vector<std::string> labArgs;
 };
 

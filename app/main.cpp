@@ -121,6 +121,8 @@ int run(const PracticeCommand& c) {
   o.colour = colourOut();
   o.report = !c.noReport;
   o.verbose = c.verbose;
+  o.view = c.view;
+  o.viewSpeed = c.viewSpeed;
   return practiceRun(*loaded, o, std::cout, std::cerr);
 }
 
@@ -218,7 +220,9 @@ int run(const GradeCommand& c) {
 
   // jobs 0: one run per core. A submission refused for what it holds (a link, a FIFO) lost its
   // points (1); one that does not exist is bad usage (2).
-  const GradeReport report = gradeOneSubmission(*lab, c.submission, computeReferences(*lab, outDir), outDir, c.jobs);
+  // --out: report.html there too (unless --no-report), with the visible checks' runs animated.
+  const bool page = !c.out.empty() && !c.noReport;
+  const GradeReport report = gradeOneSubmission(*lab, c.submission, computeReferences(*lab, outDir), outDir, c.jobs, page);
   std::error_code ec;
   const bool exists = fs::symlink_status(c.submission, ec).type() != fs::file_type::not_found;
   const int code = report.graderError ? kGraderError : report.fullMarks() ? kDone : exists ? kChecksFailed : kUsage;
@@ -240,6 +244,7 @@ int run(const GradeCommand& c) {
   std::vector<std::pair<std::string, std::string>> files;
   if (!c.json.empty()) files.emplace_back(c.json, resultsJson(report));
   if (!c.junit.empty()) files.emplace_back(c.junit, junitXml(report));
+  if (page) files.emplace_back((fs::path(outDir) / "report.html").string(), report::renderHtml(gradePage(*lab, report, outDir)));
   try {
     writeFilesWhole(files);
   } catch (const std::exception& e) {
@@ -254,6 +259,7 @@ int run(const GradeCommand& c) {
   }
   if (!c.json.empty()) std::cout << "results.json: " << displayPath(c.json) << "\n";
   if (!c.junit.empty()) std::cout << "JUnit XML: " << displayPath(c.junit) << "\n";
+  if (page) std::cout << "report: " << displayPath((fs::path(outDir) / "report.html").string()) << "\n";
   if (report.graderError)
     std::cerr << "osclab grade: grader error: the submission was not graded because the lab or the grader failed: "
               << report.problem << "\n";

@@ -18,7 +18,7 @@ target_compile_options(osclab_engine PRIVATE -UNDEBUG)
 
 # Simbody.h costs ~2.5 s per translation unit; a precompiled header brings the files that use it
 # (those including engine/simbody_system.hpp) to about 1 s. The other sources do not see Simbody.
-set(engine_simbody_sources simbody_system.cpp model.cpp simulation.cpp)
+set(engine_simbody_sources simbody_system.cpp model.cpp simulation.cpp view.cpp)
 list(TRANSFORM engine_simbody_sources PREPEND "${CMAKE_CURRENT_SOURCE_DIR}/")
 target_precompile_headers(osclab_engine PRIVATE <Simbody.h>)
 foreach(src ${engine_sources})

@@ -237,7 +237,7 @@ std::string submissionStatus(const std::vector<const RunRecord*>& studentRuns) {
 }
 
 GradeReport gradeOneSubmission(const Lab& lab, const std::string& submission, const ReferenceProvider& references,
-                               const std::string& outputDirectory, int jobs) {
+                               const std::string& outputDirectory, int jobs, bool animate) {
   Solution solution;
   try {
     solution = readSubmission(lab, submission);
@@ -250,7 +250,7 @@ GradeReport gradeOneSubmission(const Lab& lab, const std::string& submission, co
   }
   GradeReport r;
   try {
-    r = gradeSubmission(lab, solution, references, outputDirectory, jobs);
+    r = gradeSubmission(lab, solution, references, outputDirectory, jobs, animate);
   } catch (const std::exception& e) {
     r = graderErrorReport(lab, shownPath(solution.path), e.what());
   }
@@ -264,7 +264,7 @@ GradeReport gradeSubmission(const Lab& lab, const Solution& solution, const Refe
 }
 
 GradeReport gradeSubmission(const Lab& lab, const Solution& solution, const ReferenceProvider& references,
-                            const std::string& outputDirectory, int jobs) {
+                            const std::string& outputDirectory, int jobs, bool animate) {
   const auto start = std::chrono::steady_clock::now();
   std::vector<RunKey> studentKeys, referenceKeys;
   for (const Check& c : lab.checks) {
@@ -275,6 +275,8 @@ GradeReport gradeSubmission(const Lab& lab, const Solution& solution, const Refe
   RunOptions o;
   o.grading = true;
   o.outputDirectory = outputDirectory;
+  RunOptions referenceOptions = o;  // the reference's runs are never animated
+  o.animate = animate;
 
   // Each distinct run once: the student's first, then the reference's that checks read, when
   // this process computes them (computeReferences with a reference solution that exists).
@@ -287,7 +289,7 @@ GradeReport gradeSubmission(const Lab& lab, const Solution& solution, const Refe
   std::vector<RunTask> tasks;
   for (const RunKey* k : studentRuns) tasks.push_back(RunTask{k, &solution, &o});
   if (runReferencesHere)
-    for (const RunKey* k : referenceRuns) tasks.push_back(RunTask{k, &referenceSolution, &o});
+    for (const RunKey* k : referenceRuns) tasks.push_back(RunTask{k, &referenceSolution, &referenceOptions});
   int lanes = 1;
   const std::vector<RunRecord> records = runConcurrently(lab, tasks, jobs, &lanes);
 
@@ -341,6 +343,11 @@ GradeReport gradeSubmission(const Lab& lab, const Solution& solution, const Refe
       if (std::find(problems.begin(), problems.end(), p) == problems.end()) problems.push_back(p);
     }
     r.checks.push_back(std::move(cr));
+    if (animate && c.visibility == Visibility::Visible &&
+        std::none_of(r.animations.begin(), r.animations.end(), [&](const report::ExperimentView& a) { return a.name == k.name; }))
+      r.animations.push_back(report::ExperimentView{k.name, lab.experiments[static_cast<std::size_t>(c.experimentIndex)].task,
+                                                    run.ok ? "" : (run.kind.empty() ? "" : run.kind + ": ") + run.error,
+                                                    run.animation});
   }
   const double seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
   // A grader fault anywhere: the submission is not graded (its score would not be its own).

@@ -10,6 +10,7 @@
 
 #include "grader/runner.hpp"
 #include "grader/submission.hpp"  // findSolutionFile, readSubmission
+#include "report/page.hpp"
 
 namespace osclab::grader {
 
@@ -35,6 +36,10 @@ struct GradeReport {
   double executionSeconds = 0;
   int lanes = 1;                         // processes that did the runs at once (gradeSubmission's jobs,
                                          // at most the number of runs); not in any report
+  /// gradeSubmission(..., animate = true): the submission's runs that visible checks judge, each
+  /// once, with what they simulated, for report.html (no hidden check's run: its inputs stay
+  /// hidden). Not in any other report.
+  std::vector<report::ExperimentView> animations;
 
   bool fullMarks() const;
   Json toJson() const;                   // internal transport (batch workers)
@@ -52,7 +57,7 @@ using ReferenceProvider = std::function<std::map<std::string, RunRecord>(const s
 /// order; otherwise `references` is asked once the student's runs are done. The report is the
 /// same for every `jobs` apart from timings.
 GradeReport gradeSubmission(const Lab& lab, const Solution& solution, const ReferenceProvider& references,
-                            const std::string& outputDirectory, int jobs);
+                            const std::string& outputDirectory, int jobs, bool animate = false);
 /// The same with jobs = 0 (one run per core).
 GradeReport gradeSubmission(const Lab& lab, const Solution& solution, const ReferenceProvider& references,
                             const std::string& outputDirectory);
@@ -63,7 +68,11 @@ GradeReport gradeSubmission(const Lab& lab, const Solution& solution, const Refe
 /// is or holds a symbolic link, a FIFO, a socket or a device is refused (not graded, status
 /// "forbidden"), with the reason naming it. Never throws.
 GradeReport gradeOneSubmission(const Lab& lab, const std::string& submission, const ReferenceProvider& references,
-                               const std::string& outputDirectory, int jobs);
+                               const std::string& outputDirectory, int jobs, bool animate = false);
+
+/// report.html of a graded submission (`osclab grade ... --out DIR`): the lab, the submission,
+/// every check as the terminal report shows it, and the animations of r.animations.
+report::ReportPage gradePage(const Lab& lab, const GradeReport& r, const std::string& outputDirectory);
 
 /// The reference provider that runs the lab's reference solution (in workers).
 ReferenceProvider computeReferences(const Lab& lab, const std::string& outputDirectory);

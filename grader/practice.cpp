@@ -131,7 +131,7 @@ int practiceRun(const Lab& lab, const PracticeOptions& options, std::ostream& ou
   ro.allowWrites = true;
   ro.quiet = false;
   ro.outputDirectory = outDir;
-  ro.animate = options.report;
+  ro.animate = options.report || options.view;
 
   // Every experiment with its own params, then the variants the visible checks need.
   std::vector<RunKey> keys;
@@ -401,6 +401,23 @@ int practiceRun(const Lab& lab, const PracticeOptions& options, std::ostream& ou
     err << "osclab: grader error: " << (notGradedPoints > 0 ? "some checks were not graded" : "an experiment failed")
         << " because the lab's code, its reference solution or the grader failed (see above), not your code\n";
     return kPracticeGraderError;
+  }
+  if (options.view) {
+    // The live view, after the verdict is printed; it never changes the exit code.
+    std::vector<ViewRun> shown;
+    for (const report::ExperimentView& e : page.experiments)
+      for (ViewRun& v : report::viewRunsOf(e.name, e.capture)) shown.push_back(std::move(v));
+    ViewOptions vo;
+    vo.speed = options.viewSpeed;
+    vo.once = std::getenv("OSCLAB_VIEW_ONCE") != nullptr;
+    vo.stop = [] { return interruptSignal() != 0; };
+    try {
+      viewRuns(shown, vo, out);
+    } catch (const ViewUnavailable& e) {
+      err << "osclab: " << e.what() << "\n";
+    } catch (const std::exception& e) {
+      err << "osclab: --view: the visualizer failed: " << e.what() << "\n";
+    }
   }
   if (reportFailed) return kPracticeGraderError;
   return allPassed && allRan ? 0 : 1;

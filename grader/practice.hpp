@@ -17,6 +17,8 @@ struct PracticeOptions {
   bool verbose = false;         // --verbose: the lab's traceback under a lab error
   int jobs = 0;                 // runs at a time (0: one per core, defaultJobs()); same output for any
   bool report = true;           // write report.html into the output folder (--no-report: false)
+  bool view = false;            // --view: then play the runs in Simbody's visualizer (engine/view.hpp)
+  double viewSpeed = 1;         // --view-speed: 1 real time, 0.25 four times slower
 };
 
 /// Exit code of a practice run some of whose checks were not graded because the lab or the

@@ -173,4 +173,33 @@ Json Capture::take() {
   return j;
 }
 
+std::vector<ViewRun> viewRunsOf(const std::string& experiment, const Json& capture) {
+  std::vector<ViewRun> runs;
+  if (!capture.is_object() || !capture.contains("simulations")) return runs;
+  for (const Json& sim : capture["simulations"]) {
+    if (!sim.contains("joints") || !sim.contains("t")) continue;
+    ViewRun v;
+    v.title = experiment + ": " + sim.value("label", "run");
+    v.dim = sim.value("dim", 2);
+    const std::size_t points = sim.value("points", std::size_t(0)), dim = static_cast<std::size_t>(v.dim);
+    const Json& joints = sim["joints"];
+    auto pointAt = [&](const Json& flat, std::size_t at) {
+      Vec3 p = Vec3::Zero();
+      for (std::size_t d = 0; d < dim && d < 3; ++d) p(static_cast<int>(d)) = flat[at + d].get<double>() / kPositionScale;
+      return p;
+    };
+    for (std::size_t f = 0; f < sim["t"].size() && (f + 1) * points * dim <= joints.size(); ++f) {
+      v.t.push_back(sim["t"][f].get<double>());
+      std::vector<Vec3> frame;
+      for (std::size_t i = 0; i < points; ++i) frame.push_back(pointAt(joints, (f * points + i) * dim));
+      v.joints.push_back(frame);
+      if (sim.contains("desired") && (f + 1) * dim <= sim["desired"].size()) v.desired.push_back(pointAt(sim["desired"], f * dim));
+    }
+    if (sim.contains("target") && sim["target"].size() >= dim) v.targets.push_back(pointAt(sim["target"], 0));
+    if (sim.value("status", "") == "diverged") v.diverged = sim.value("reason", "diverged");
+    if (!v.t.empty()) runs.push_back(std::move(v));
+  }
+  return runs;
+}
+
 }  // namespace osclab::report

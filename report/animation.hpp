@@ -13,6 +13,7 @@
 
 #include "engine/arm.hpp"
 #include "engine/simulation.hpp"
+#include "engine/view.hpp"
 
 namespace osclab::report {
 
@@ -38,6 +39,10 @@ std::vector<int> frameRows(const std::vector<double>& t, const std::vector<bool>
 ///   desired (per frame, dim values, when the run has x_d and it moves), target (x_d when constant),
 ///   series [{name, unit, components: [{t: [...], v: [...]}]}] for e, qd, tau.
 Json animationOf(const SystemDescription& plant, const SimulationResult& result, const std::string& label);
+
+/// The simulations of Capture::take() `capture` as runs for the live view (engine/view.hpp),
+/// titled "experiment: label".
+std::vector<ViewRun> viewRunsOf(const std::string& experiment, const Json& capture);
 
 /// The simulations of one experiment run, within kMaxSimulationsPerRun and kCaptureBudgetBytes.
 class Capture {

@@ -154,8 +154,14 @@ TEST_CASE("lab 03's report opens with no console error, requests nothing but its
   CHECK(hits == 25);
   // ... and not elsewhere: 20 px away along x the canvas is the background or the arm's link.
   CHECK_FALSE(near(shot.at(int(std::lround(px)) + 20, int(std::lround(py)) - 20), 0x1f, 0x77, 0xb4));
+  // The screenshot docs/images/report_03.png is copied from (tools/update-docs-screenshots.sh):
+  // lab 03's line out of reach, the Jacobian transpose beside the inverse Jacobian at t = 1.2 s.
+  b.evaluate("location.hash = 't=1.2'; new Promise(function(r){ setTimeout(r, 50); })");
+  viewOf(b, "near_singular");
+  b.evaluate("window.scrollBy(0, -60)");
   fs::create_directories(OSCLAB_SCREENSHOT_DIR);
-  std::ofstream(fs::path(OSCLAB_SCREENSHOT_DIR) / "report_03_t0.png", std::ios::binary) << b.screenshot();
+  std::ofstream(fs::path(OSCLAB_SCREENSHOT_DIR) / "report_03.png", std::ios::binary) << b.screenshot();
+  CHECK(b.errors().empty());
 }
 
 TEST_CASE("two slider positions differ where the arm moved and nowhere else", "[browser]") {
@@ -272,4 +278,97 @@ TEST_CASE("a diverged run's report opens, says where it diverged, and shows the 
   CHECK(b.evaluate("document.querySelector('code.solution').textContent") == kEvilName);
   CHECK(b.evaluate("[].some.call(document.querySelectorAll('pre.note'), function(p){ return p.textContent.indexOf("
                    "\"</pre><script>document.title='owned'</script>\") >= 0; })") == true);
+}
+
+TEST_CASE("osclab grade --out writes report.html with every check and animates only the visible checks' runs", "[report]") {
+  const fs::path dir = kPages.parent_path() / "grade-out";
+  fs::remove_all(dir);
+  const std::string lab = std::string(OSCLAB_SOURCE_TREE) + "/labs/03_jacobian_transpose.lua";
+  const std::string solution = std::string(OSCLAB_SOURCE_TREE) + "/solutions/03_jacobian_transpose.lua";
+  REQUIRE(run("'" OSCLAB_EXE "' grade '" + lab + "' '" + solution + "' --out '" + (dir / "graded").string() +
+              "' >/dev/null 2>&1") == 0);
+  const std::string html = readText(dir / "graded" / "report.html");
+  REQUIRE(!html.empty());
+  // Every check, hidden ones named as the terminal report names them, with their points.
+  CHECK(html.find("jacobian with other lengths and poses  [hidden]") != std::string::npos);
+  CHECK(html.find("regulation with gravity compensation  [visible]") != std::string::npos);
+  // Runs: the visible checks' (regulation among them), never a hidden check's (its inputs).
+  CHECK(html.find("<h2>regulation</h2>") != std::string::npos);
+  CHECK(html.find("_hidden") == std::string::npos);
+  // --no-report: none, for grading and for a practice run.
+  REQUIRE(run("'" OSCLAB_EXE "' grade '" + lab + "' '" + solution + "' --out '" + (dir / "quiet").string() +
+              "' --no-report >/dev/null 2>&1") == 0);
+  CHECK_FALSE(fs::exists(dir / "quiet" / "report.html"));
+  REQUIRE(run("'" OSCLAB_EXE "' '" + lab + "' --out '" + (dir / "practice").string() + "' --no-report >/dev/null 2>&1") == 0);
+  CHECK(fs::exists(dir / "practice" / "regulation.csv"));
+  CHECK_FALSE(fs::exists(dir / "practice" / "report.html"));
+}
+
+TEST_CASE("osclab --view under Xvfb shows the arm's pixels where its pose says", "[view]") {
+  const fs::path dir = kPages.parent_path() / "view";
+  fs::remove_all(dir);
+  fs::create_directories(dir);
+  const std::string lab = std::string(OSCLAB_REPORT_FIXTURES) + "/view_lab.lua";
+  // The view plays in real time: 1.5 s into the 4 s run the screen is captured.
+  const std::string script = "OSCLAB_VIEW_ONCE=1 '" OSCLAB_EXE "' '" + lab + "' --out '" + (dir / "out").string() +
+                             "' --view > '" + (dir / "log").string() + "' 2>&1 & pid=$!\n"
+                             "for i in $(seq 1 300); do grep -q 'view: playing still' '" + (dir / "log").string() +
+                             "' && break; sleep 0.1; done\nsleep 1.5\nimport -window root '" + (dir / "shot.png").string() +
+                             "'\nwait $pid\n";
+  std::ofstream(dir / "run.sh") << script;
+  REQUIRE(run("timeout 120 xvfb-run -a -s '-screen 0 1024x768x24' bash '" + (dir / "run.sh").string() + "' >/dev/null 2>&1") == 0);
+  const std::string log = readText(dir / "log");
+  INFO(log);
+  // The camera the view says it chose: it faces the x-y plane from +z, with the vertical field of view.
+  const auto at = log.find("camera: centre (");
+  REQUIRE(at != std::string::npos);
+  double cx = 0, cy = 0, distance = 0, fov = 0;
+  REQUIRE(std::sscanf(log.c_str() + at, "camera: centre (%lf, %lf), distance %lf m, field of view %lf rad", &cx, &cy,
+                      &distance, &fov) == 4);
+  const Image shot = decodePng(readText(dir / "shot.png"));
+  // The window: the white rectangle on the black root window.
+  int x0 = shot.width, x1 = -1, y0 = shot.height, y1 = -1;
+  for (int y = 0; y < shot.height; ++y)
+    for (int x = 0; x < shot.width; ++x)
+      if (near(shot.at(x, y), 255, 255, 255, 3)) x0 = std::min(x0, x), x1 = std::max(x1, x), y0 = std::min(y0, y), y1 = std::max(y1, y);
+  REQUIRE(x1 > x0 + 100);
+  // Perspective: a point in the plane z = 0 lands (p - c) * (H / 2) / (distance tan(fov / 2)) from
+  // the window's centre (y up on screen).
+  const double k = (y1 - y0 + 1) / 2.0 / (distance * std::tan(fov / 2));
+  auto pixel = [&](double x, double y) { return std::pair<double, double>{(x0 + x1) / 2.0 + (x - cx) * k, (y0 + y1) / 2.0 - (y - cy) * k}; };
+  auto armColoured = [&](double px, double py) {
+    // The run's colour, shaded by the light: blue well above red.
+    for (int dy = -3; dy <= 3; ++dy)
+      for (int dx = -3; dx <= 3; ++dx) {
+        const std::uint8_t* p = shot.at(int(std::lround(px)) + dx, int(std::lround(py)) + dy);
+        if (p[2] > 90 && p[2] > p[0] + 50) return true;
+      }
+    return false;
+  };
+  const double q1 = 0.5, q2 = 0.9;
+  const double ex = std::cos(q1), ey = std::sin(q1), tx = ex + std::cos(q1 + q2), ty = ey + std::sin(q1 + q2);
+  const auto [m1x, m1y] = pixel(ex / 2, ey / 2);                   // the middle of the upper arm
+  const auto [m2x, m2y] = pixel((ex + tx) / 2, (ey + ty) / 2);     // the middle of the forearm
+  const auto [tpx, tpy] = pixel(tx, ty);                           // the tip
+  CHECK(armColoured(m1x, m1y));
+  CHECK(armColoured(m2x, m2y));
+  CHECK(armColoured(tpx, tpy));
+  // ... and not where the arm is not: above the base, left of the forearm, the background.
+  const auto [nx, ny] = pixel(0.2, 1.2);
+  CHECK(near(shot.at(int(std::lround(nx)), int(std::lround(ny))), 255, 255, 255, 10));
+  fs::create_directories(OSCLAB_SCREENSHOT_DIR);
+  fs::copy_file(dir / "shot.png", fs::path(OSCLAB_SCREENSHOT_DIR) / "view_still.png", fs::copy_options::overwrite_existing);
+}
+
+TEST_CASE("osclab --view without a display says so, and the report is still written", "[view]") {
+  const fs::path dir = kPages.parent_path() / "view-no-display";
+  fs::remove_all(dir);
+  fs::create_directories(dir);
+  const std::string lab = std::string(OSCLAB_REPORT_FIXTURES) + "/view_lab.lua";
+  REQUIRE(run("env -u DISPLAY '" OSCLAB_EXE "' '" + lab + "' --out '" + (dir / "out").string() + "' --view > '" +
+              (dir / "log").string() + "' 2>&1") == 0);
+  const std::string log = readText(dir / "log");
+  INFO(log);
+  CHECK(log.find("osclab: --view: no display (DISPLAY is not set)") != std::string::npos);
+  CHECK(fs::exists(dir / "out" / "report.html"));
 }

@@ -1,0 +1,214 @@
+// The live view in Simbody's visualizer (see view.hpp).
+#include "engine/view.hpp"
+
+#include <Simbody.h>
+#include <unistd.h>
+
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <cstdlib>
+#include <filesystem>
+#include <ostream>
+#include <thread>
+
+namespace fs = std::filesystem;
+
+namespace osclab {
+
+namespace {
+
+// The report's colours (report/assets/report.js), so a run looks the same in both.
+const SimTK::Vec3 kColours[] = {{0.122, 0.467, 0.706}, {0.839, 0.153, 0.157}, {0.173, 0.627, 0.173},
+                                {0.580, 0.404, 0.741}, {1.000, 0.498, 0.055}, {0.090, 0.745, 0.812}};
+constexpr double kFieldOfView = 0.8;  // [rad], vertical
+
+SimTK::Vec3 toSimTK(const Vec3& v) { return SimTK::Vec3(v(0), v(1), v(2)); }
+
+/// The folder the visualizer is started from: links named as Simbody looks for it (Debian's
+/// library, built without NDEBUG, asks for "simbody-visualizer_d"), to the installed program.
+std::string visualizerFolder() {
+  std::vector<std::string> candidates;
+  if (const char* env = std::getenv("OSCLAB_SIMBODY_VISUALIZER")) candidates.push_back(env);
+  for (const char* p : {"/usr/lib/x86_64-linux-gnu/simbody/libexec/simbody-visualizer",
+                        "/usr/lib/aarch64-linux-gnu/simbody/libexec/simbody-visualizer",
+                        "/usr/libexec/simbody/simbody-visualizer", "/usr/local/libexec/simbody/simbody-visualizer"})
+    candidates.push_back(p);
+  std::string program;
+  for (const std::string& c : candidates)
+    if (::access(c.c_str(), X_OK) == 0) {
+      program = c;
+      break;
+    }
+  if (program.empty())
+    throw ViewUnavailable("--view: Simbody's visualizer program (simbody-visualizer) was not found (looked in "
+                          "/usr/lib/<arch>/simbody/libexec, /usr/libexec/simbody, /usr/local/libexec/simbody, "
+                          "$OSCLAB_SIMBODY_VISUALIZER); Debian ships it in libsimbody3.7");
+  const char* tmp = std::getenv("TMPDIR");
+  fs::path dir = fs::path(tmp && *tmp ? tmp : "/tmp") / ("osclab-visualizer-" + std::to_string(::getpid()));
+  std::error_code ec;
+  fs::create_directories(dir, ec);
+  for (const char* name : {"simbody-visualizer", "simbody-visualizer_d"}) {
+    fs::remove(dir / name, ec);
+    fs::create_symlink(program, dir / name, ec);
+  }
+  return dir.string() + "/";
+}
+
+/// Draws the current frame of the current run: rods between joints, spheres at joints, the tip
+/// in the run's colour, its trail, the target and the desired path.
+class ArmDrawing : public SimTK::DecorationGenerator {
+ public:
+  const ViewRun* run = nullptr;
+  std::size_t frame = 0;
+  SimTK::Vec3 colour = kColours[0];
+  double scale = 1;  // rods and spheres in proportion to the arm's reach
+
+  void generateDecorations(const SimTK::State&, SimTK::Array_<SimTK::DecorativeGeometry>& out) override {
+    if (!run || run->joints.empty()) return;
+    const std::vector<Vec3>& joints = run->joints[std::min(frame, run->joints.size() - 1)];
+    for (const Vec3& target : run->targets)
+      out.push_back(SimTK::DecorativeSphere(0.03 * scale).setTransform(toSimTK(target)).setColor(SimTK::Black));
+    for (std::size_t k = 1; k < run->desired.size(); ++k)
+      out.push_back(SimTK::DecorativeLine(toSimTK(run->desired[k - 1]), toSimTK(run->desired[k]))
+                        .setColor(SimTK::Gray).setLineThickness(2));
+    for (std::size_t k = 1; k <= frame && k < run->joints.size(); ++k)
+      out.push_back(SimTK::DecorativeLine(toSimTK(run->joints[k - 1].back()), toSimTK(run->joints[k].back()))
+                        .setColor(colour * 0.6 + SimTK::Vec3(0.4)).setLineThickness(2));
+    if (run->dim == 1) {  // the mass on its rail
+      out.push_back(SimTK::DecorativeBrick(SimTK::Vec3(0.05, 0.05, 0.05) * scale).setTransform(toSimTK(joints[0])).setColor(colour));
+      return;
+    }
+    for (std::size_t j = 1; j < joints.size(); ++j) {
+      const SimTK::Vec3 a = toSimTK(joints[j - 1]), b = toSimTK(joints[j]);
+      const SimTK::Vec3 d = b - a;
+      const double length = d.norm();
+      if (length < 1e-9) continue;
+      // A cylinder's axis is its y axis: turn y onto the link.
+      const SimTK::Transform X(SimTK::Rotation(SimTK::UnitVec3(d), SimTK::YAxis), (a + b) / 2);
+      out.push_back(SimTK::DecorativeCylinder(0.025 * scale, length / 2).setTransform(X).setColor(colour));
+    }
+    for (std::size_t j = 0; j + 1 < joints.size(); ++j)
+      out.push_back(SimTK::DecorativeSphere(0.04 * scale).setTransform(toSimTK(joints[j])).setColor(SimTK::Vec3(0.25)));
+    out.push_back(SimTK::DecorativeSphere(0.05 * scale).setTransform(toSimTK(joints.back())).setColor(colour));
+  }
+};
+
+enum MenuItem { kReplay = 1, kNext, kPrevious, kQuit };
+
+}  // namespace
+
+void viewRuns(const std::vector<ViewRun>& runs, const ViewOptions& options, std::ostream& log) {
+  const char* display = std::getenv("DISPLAY");
+  if (!display || !*display)
+    throw ViewUnavailable("--view: no display (DISPLAY is not set), so no window can open; on a desktop run it "
+                          "there, or over ssh with -X; report.html shows the same runs");
+  if (runs.empty()) {
+    log << "view: nothing to show (no experiment simulated a run)\n";
+    return;
+  }
+  const SimTK::Array_<SimTK::String> searchPath(1, SimTK::String(visualizerFolder()));
+
+  SimTK::MultibodySystem system;
+  SimTK::SimbodyMatterSubsystem matter(system);
+  auto* drawing = new ArmDrawing;  // the visualizer owns it
+  SimTK::Visualizer viz(system, searchPath);
+  viz.setShutdownWhenDestructed(true);
+  viz.setBackgroundType(SimTK::Visualizer::SolidColor);
+  viz.setBackgroundColor(SimTK::White);
+  viz.setShowShadows(false);
+  viz.setShowFrameRate(false);
+  viz.setShowSimTime(true);
+  viz.setWindowTitle("osclab --view");
+  viz.addDecorationGenerator(drawing);
+  SimTK::Array_<std::pair<SimTK::String, int>> items;
+  items.push_back({"Replay this run", kReplay});
+  items.push_back({"Next run", kNext});
+  items.push_back({"Previous run", kPrevious});
+  items.push_back({"Quit", kQuit});
+  viz.addMenu("Runs", 1, items);
+  auto* silo = new SimTK::Visualizer::InputSilo;
+  viz.addInputListener(silo);
+  SimTK::State state = system.realizeTopology();
+  system.realize(state, SimTK::Stage::Position);
+
+  const auto stopped = [&] { return options.stop && options.stop(); };
+  // What the menu asked for since the last look (0: nothing).
+  const auto pick = [&] {
+    int menu = 0, item = 0, last = 0;
+    while (silo->takeMenuPick(menu, item))
+      if (menu == 1) last = item;
+    return last;
+  };
+  std::size_t i = 0;
+  bool playedAll = false;
+  while (!stopped()) {
+    const ViewRun& run = runs[i];
+    drawing->run = &run;
+    drawing->colour = kColours[i % (sizeof kColours / sizeof *kColours)];
+    // The camera: planar runs face the x-y plane from +z, centred on everything the run shows.
+    double x0 = INFINITY, x1 = -INFINITY, y0 = INFINITY, y1 = -INFINITY;
+    for (const auto& frame : run.joints)
+      for (const Vec3& p : frame) x0 = std::min(x0, p(0)), x1 = std::max(x1, p(0)), y0 = std::min(y0, p(1)), y1 = std::max(y1, p(1));
+    for (const Vec3& p : run.targets) x0 = std::min(x0, p(0)), x1 = std::max(x1, p(0)), y0 = std::min(y0, p(1)), y1 = std::max(y1, p(1));
+    const double reach = std::max({x1 - x0, y1 - y0, 0.2});
+    drawing->scale = reach / 2;
+    if (run.dim == 3) {
+      viz.setSystemUpDirection(SimTK::ZAxis);
+      viz.setCameraTransform(SimTK::Transform(SimTK::Rotation(SimTK::Pi / 2, SimTK::XAxis),
+                                              SimTK::Vec3((x0 + x1) / 2, y0 - 1.5 * reach, 0.5 * reach)));
+      viz.setCameraFieldOfView(kFieldOfView);
+      viz.pointCameraAt(SimTK::Vec3((x0 + x1) / 2, (y0 + y1) / 2, 0.3 * reach), SimTK::Vec3(0, 0, 1));
+    } else {
+      const double cx = (x0 + x1) / 2, cy = (y0 + y1) / 2;
+      // The window is wider than tall: the height (with 15 % margin) decides the distance.
+      const double distance = 1.15 * std::max(y1 - y0, (x1 - x0) * 0.75) / 2 / std::tan(kFieldOfView / 2) + 0.1;
+      viz.setCameraTransform(SimTK::Transform(SimTK::Vec3(cx, cy, distance)));
+      viz.setCameraFieldOfView(kFieldOfView);
+      log << "camera: centre (" << cx << ", " << cy << "), distance " << distance << " m, field of view " << kFieldOfView
+          << " rad\n";
+    }
+    log << "view: playing " << run.title << " (" << i + 1 << "/" << runs.size() << ")"
+        << (run.diverged.empty() ? "" : ", diverged: " + run.diverged) << "\n";
+    log.flush();
+    // Real time (or slowed down): frame k is shown at its time over the speed.
+    const auto start = std::chrono::steady_clock::now();
+    int asked = 0;
+    for (std::size_t k = 0; k < run.t.size() && !stopped(); ++k) {
+      std::this_thread::sleep_until(start + std::chrono::duration<double>((run.t[k] - run.t.front()) / options.speed));
+      drawing->frame = k;
+      state.setTime(run.t[k]);
+      viz.drawFrameNow(state);
+      if ((asked = pick()) != 0) break;
+    }
+    // Hold the last pose a second (or until a pick), then on to the next run.
+    const auto hold = std::chrono::steady_clock::now() + std::chrono::seconds(1);
+    while (!asked && !stopped() && std::chrono::steady_clock::now() < hold) {
+      std::this_thread::sleep_for(std::chrono::milliseconds(50));
+      asked = pick();
+    }
+    if (asked == kQuit) break;
+    if (asked == kReplay) continue;
+    if (asked == kPrevious) {
+      i = (i + runs.size() - 1) % runs.size();
+      continue;
+    }
+    if (i + 1 == runs.size()) playedAll = true;
+    if (playedAll && options.once) break;
+    if (playedAll && !asked) {
+      // Every run was shown: wait for the menu (replay, another run, quit) or Ctrl-C.
+      log << "view: every run was shown; pick Runs > Replay, Next, Previous or Quit in the window (or Ctrl-C)\n";
+      log.flush();
+      while (!(asked = pick()) && !stopped()) std::this_thread::sleep_for(std::chrono::milliseconds(50));
+      if (asked == kQuit) break;
+      if (asked == kReplay) continue;
+      if (asked == kPrevious) {
+        i = (i + runs.size() - 1) % runs.size();
+        continue;
+      }
+    }
+    i = (i + 1) % runs.size();
+  }
+}
+
+}  // namespace osclab
