@@ -2,6 +2,7 @@
 #include "engine/view.hpp"
 
 #include <Simbody.h>
+#include <signal.h>
 #include <unistd.h>
 
 #include <algorithm>
@@ -108,6 +109,9 @@ void viewRuns(const std::vector<ViewRun>& runs, const ViewOptions& options, std:
     return;
   }
   const SimTK::Array_<SimTK::String> searchPath(1, SimTK::String(visualizerFolder()));
+  // A window closed (or a visualizer that died) is a write error on its pipe, reported, never
+  // SIGPIPE ending osclab.
+  ::signal(SIGPIPE, SIG_IGN);
 
   SimTK::MultibodySystem system;
   SimTK::SimbodyMatterSubsystem matter(system);

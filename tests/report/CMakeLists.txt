@@ -20,4 +20,12 @@ if(TARGET osclab)
   add_test(NAME report.pages COMMAND test_report_browser "[.pages]")
   set_tests_properties(report.pages PROPERTIES FIXTURES_SETUP report_pages LABELS "browser")
   catch_discover_tests(test_report_browser PROPERTIES LABELS "browser" FIXTURES_REQUIRED report_pages TIMEOUT 120)
+  # The live view under Xvfb (hidden tag [.view]): on demand only, -DOSCLAB_TEST_VIEW=ON. On this
+  # loaded 2-core machine about one run in two lost the visualizer's connection right after its
+  # first frame (osclab then died of SIGPIPE, now ignored), so it is not yet part of the suite.
+  option(OSCLAB_TEST_VIEW "Run the --view test under Xvfb (simbody-visualizer, xvfb-run, import)" OFF)
+  if(OSCLAB_TEST_VIEW)
+    add_test(NAME report.view_under_xvfb COMMAND test_report_browser "[.view]")
+    set_tests_properties(report.view_under_xvfb PROPERTIES LABELS "view" RUN_SERIAL ON TIMEOUT 180)
+  endif()
 endif()

@@ -304,7 +304,7 @@ TEST_CASE("osclab grade --out writes report.html with every check and animates o
   CHECK_FALSE(fs::exists(dir / "practice" / "report.html"));
 }
 
-TEST_CASE("osclab --view under Xvfb shows the arm's pixels where its pose says", "[view]") {
+TEST_CASE("osclab --view under Xvfb shows the arm's pixels where its pose says", "[.view]") {
   const fs::path dir = kPages.parent_path() / "view";
   fs::remove_all(dir);
   fs::create_directories(dir);
