@@ -266,16 +266,21 @@ int run(const GradeCommand& c) {
   return code;
 }
 
+// The lab at `path`, or nullptr after printing why it failed to load (a usage error).
+std::unique_ptr<Lab> loadLabOrSay(const std::string& path) {
+  try {
+    return Lab::load(path);
+  } catch (const LabError& e) {
+    std::cerr << e.what() << "\n";
+    return nullptr;
+  }
+}
+
 // ---- osclab gradescope ----------------------------------------------------------------------------
 
 int run(const GradescopeCommand& c) {
-  std::unique_ptr<Lab> lab;
-  try {
-    lab = Lab::load(c.lab);
-  } catch (const LabError& e) {
-    std::cerr << e.what() << "\n";
-    return kUsage;
-  }
+  std::unique_ptr<Lab> lab = loadLabOrSay(c.lab);
+  if (!lab) return kUsage;
   const std::string zip = c.zip.empty() ? "out/" + lab->id + "/autograder.zip" : c.zip;
   try {
     const fs::path parent = fs::path(zip).parent_path();
@@ -315,13 +320,8 @@ int run(const NewLabCommand& c) {
 // ---- osclab mutants ----------------------------------------------------------------------------------
 
 int run(const MutantsCommand& c) {
-  std::unique_ptr<Lab> lab;
-  try {
-    lab = Lab::load(c.lab);
-  } catch (const LabError& e) {
-    std::cerr << e.what() << "\n";
-    return kUsage;
-  }
+  std::unique_ptr<Lab> lab = loadLabOrSay(c.lab);
+  if (!lab) return kUsage;
   if (!c.json.empty()) {
     try {
       checkOutputFile(c.json);  // before the minutes of grading, not after

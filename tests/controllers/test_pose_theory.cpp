@@ -9,6 +9,7 @@
 #include "engine/controllers/controllers.hpp"
 #include "engine/orientation.hpp"
 #include "engine/simulation.hpp"
+#include "support/runs.hpp"
 
 using namespace osclab;
 
@@ -126,14 +127,9 @@ TEST_CASE("Panda: the null-space posture moves the joints and leaves the 6-D pos
   auto measure = [&](double rate, double& moved) {
     const SimulationResult r = runPose(arm, g, {q0, {}}, target, 2.0, rate);
     REQUIRE(r.status == RunStatus::Completed);
-    const Mat e = r.recording.matrix("e"), q = r.recording.matrix("q");
-    double worst = 0;
-    moved = 0;
-    for (int k = 0; k < e.rows(); ++k) {
-      worst = std::max(worst, e.row(k).norm());
-      moved = std::max(moved, (q.row(k) - q.row(0)).norm());
-    }
-    return worst;
+    const osclab::test::TaskHold h = osclab::test::taskHold(r);
+    moved = h.moved;
+    return h.worstError;
   };
   double moved1 = 0, moved4 = 0;
   const double w1 = measure(1000, moved1), w4 = measure(4000, moved4);

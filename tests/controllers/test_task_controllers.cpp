@@ -9,6 +9,7 @@
 #include "engine/controllers/joint_space_ik.hpp"
 #include "engine/simulation.hpp"
 #include "support/matchers.hpp"
+#include "support/runs.hpp"
 
 using namespace osclab;
 using osclab::test::WithinAbsMatrix;
@@ -371,14 +372,9 @@ TEST_CASE("null-space posture motion on the redundant arm leaves the tip task un
   auto posture = [&](double rate, double& moved, SimulationResult& r) {
     r = run(arm, *c, arm, setPoint(TrajectorySpace::Task, target), q0, 3.0, Vec(), rate);
     REQUIRE(r.status == RunStatus::Completed);
-    const Mat e = r.recording.matrix("e"), q = r.recording.matrix("q");
-    double worst = 0;
-    moved = 0;
-    for (int k = 0; k < e.rows(); ++k) {
-      worst = std::max(worst, e.row(k).norm());
-      moved = std::max(moved, (q.row(k) - q.row(0)).norm());
-    }
-    return worst;
+    const osclab::test::TaskHold h = osclab::test::taskHold(r);
+    moved = h.moved;
+    return h.worstError;
   };
   double moved = 0, moved4 = 0;
   SimulationResult r, r4;
