@@ -37,6 +37,8 @@
 #include "grader/lab.hpp"
 #include "grader/mutants.hpp"
 #include "grader/practice.hpp"
+#include "lua_bindings/osclab_lua.hpp"
+#include "report/animation.hpp"
 
 namespace fs = std::filesystem;
 using namespace osclab;
@@ -99,13 +101,26 @@ std::string sourceDir() {
 
 int run(const PracticeCommand& c) {
   std::unique_ptr<Lab> loaded;
+  // A scratch script's own runs, for --view (a lab's runs are captured by its workers instead).
+  report::Capture scratchRuns;
+  if (c.view)
+    lua::setSimulationObserver([&scratchRuns](const lua::LuaResult& r) { scratchRuns.add(r.plant, r.result, r.label); });
   try {
     loaded = Lab::load(c.lab, c.labArgs, c.out);
+    lua::setSimulationObserver({});
   } catch (const ScratchScript&) {
-    // A script with no lab in it (an example, an exploration) has run: that was all of it.
+    // A script with no lab in it (an example, an exploration) has run: that was all of it, but
+    // for showing its runs.
+    lua::setSimulationObserver({});
     std::fflush(stdout);
+    if (c.view) {
+      const std::string name = fs::path(c.lab).stem().string();
+      playInView(report::viewRunsOf(name, scratchRuns.take()), c.viewSpeed,
+                 "what the script wrote is in " + (c.out.empty() ? "out/" + name : c.out) + "/", std::cout, std::cerr);
+    }
     return kDone;
   } catch (const LabError& e) {
+    lua::setSimulationObserver({});
     std::cerr << e.what() << "\n";
     return kUsage;
   }

@@ -97,15 +97,43 @@ class ArmDrawing : public SimTK::DecorationGenerator {
 
 enum MenuItem { kReplay = 1, kNext, kPrevious, kQuit };
 
+/// The menu item a key stands for: r replay, n or -> next, p or <- previous, q or Esc quit (0: none).
+int keyItem(unsigned key) {
+  using Key = SimTK::Visualizer::InputListener;
+  switch (key) {
+    case 'r': case 'R': return kReplay;
+    case 'n': case 'N': case Key::KeyRightArrow: return kNext;
+    case 'p': case 'P': case Key::KeyLeftArrow: return kPrevious;
+    case 'q': case 'Q': case Key::KeyEsc: return kQuit;
+    default: return 0;
+  }
+}
+
+/// Adds the "Runs" menu once the visualizer is idle. Its program draws the menu list without the
+/// scene lock while its listener thread appends a new menu under it (simbody-visualizer.cpp,
+/// redrawDisplay and DefineMenu, 3.6 and 3.7): a menu defined while the window is being drawn can
+/// crash it (about one start in two under Xvfb). The first frame is drawn, then the menu waits
+/// until that drawing is over; nothing else is sent meanwhile.
+void addRunsMenu(SimTK::Visualizer& viz) {
+  std::this_thread::sleep_for(std::chrono::milliseconds(400));
+  SimTK::Array_<std::pair<SimTK::String, int>> items;
+  items.push_back({"Replay this run (r)", kReplay});
+  items.push_back({"Next run (n)", kNext});
+  items.push_back({"Previous run (p)", kPrevious});
+  items.push_back({"Quit (q)", kQuit});
+  viz.addMenu("Runs", 1, items);
+  std::this_thread::sleep_for(std::chrono::milliseconds(100));
+}
+
 }  // namespace
 
 void viewRuns(const std::vector<ViewRun>& runs, const ViewOptions& options, std::ostream& log) {
   const char* display = std::getenv("DISPLAY");
   if (!display || !*display)
     throw ViewUnavailable("--view: no display (DISPLAY is not set), so no window can open; on a desktop run it "
-                          "there, or over ssh with -X; report.html shows the same runs");
+                          "there, or over ssh with -X");
   if (runs.empty()) {
-    log << "view: nothing to show (no experiment simulated a run)\n";
+    log << "view: nothing to show (nothing was simulated)\n";
     return;
   }
   const SimTK::Array_<SimTK::String> searchPath(1, SimTK::String(visualizerFolder()));
@@ -125,23 +153,23 @@ void viewRuns(const std::vector<ViewRun>& runs, const ViewOptions& options, std:
   viz.setShowSimTime(true);
   viz.setWindowTitle("osclab --view");
   viz.addDecorationGenerator(drawing);
-  SimTK::Array_<std::pair<SimTK::String, int>> items;
-  items.push_back({"Replay this run", kReplay});
-  items.push_back({"Next run", kNext});
-  items.push_back({"Previous run", kPrevious});
-  items.push_back({"Quit", kQuit});
-  viz.addMenu("Runs", 1, items);
   auto* silo = new SimTK::Visualizer::InputSilo;
   viz.addInputListener(silo);
   SimTK::State state = system.realizeTopology();
   system.realize(state, SimTK::Stage::Position);
+  drawing->run = &runs.front();
+  viz.drawFrameNow(state);
+  addRunsMenu(viz);
 
   const auto stopped = [&] { return options.stop && options.stop(); };
-  // What the menu asked for since the last look (0: nothing).
+  // What the menu or the keys asked for since the last look (0: nothing).
   const auto pick = [&] {
     int menu = 0, item = 0, last = 0;
     while (silo->takeMenuPick(menu, item))
       if (menu == 1) last = item;
+    unsigned key = 0, modifiers = 0;
+    while (silo->takeKeyHit(key, modifiers))
+      if (const int k = keyItem(key)) last = k;
     return last;
   };
   std::size_t i = 0;
@@ -201,7 +229,8 @@ void viewRuns(const std::vector<ViewRun>& runs, const ViewOptions& options, std:
     if (playedAll && options.once) break;
     if (playedAll && !asked) {
       // Every run was shown: wait for the menu (replay, another run, quit) or Ctrl-C.
-      log << "view: every run was shown; pick Runs > Replay, Next, Previous or Quit in the window (or Ctrl-C)\n";
+      log << "view: every run was shown; pick Runs > Replay, Next, Previous or Quit in the window, press r, n, p or q "
+             "there, or Ctrl-C here\n";
       log.flush();
       while (!(asked = pick()) && !stopped()) std::this_thread::sleep_for(std::chrono::milliseconds(50));
       if (asked == kQuit) break;

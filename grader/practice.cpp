@@ -407,20 +407,25 @@ int practiceRun(const Lab& lab, const PracticeOptions& options, std::ostream& ou
     std::vector<ViewRun> shown;
     for (const report::ExperimentView& e : page.experiments)
       for (ViewRun& v : report::viewRunsOf(e.name, e.capture)) shown.push_back(std::move(v));
-    ViewOptions vo;
-    vo.speed = options.viewSpeed;
-    vo.once = std::getenv("OSCLAB_VIEW_ONCE") != nullptr;
-    vo.stop = [] { return interruptSignal() != 0; };
-    try {
-      viewRuns(shown, vo, out);
-    } catch (const ViewUnavailable& e) {
-      err << "osclab: " << e.what() << "\n";
-    } catch (const std::exception& e) {
-      err << "osclab: --view: the visualizer failed: " << e.what() << "\n";
-    }
+    playInView(shown, options.viewSpeed, options.report ? "report.html shows the same runs" : "", out, err);
   }
   if (reportFailed) return kPracticeGraderError;
   return allPassed && allRan ? 0 : 1;
+}
+
+void playInView(const std::vector<ViewRun>& runs, double speed, const std::string& elsewhere, std::ostream& out,
+                std::ostream& err) {
+  ViewOptions vo;
+  vo.speed = speed;
+  vo.once = std::getenv("OSCLAB_VIEW_ONCE") != nullptr;
+  vo.stop = [] { return interruptSignal() != 0; };
+  try {
+    viewRuns(runs, vo, out);
+  } catch (const ViewUnavailable& e) {
+    err << "osclab: " << e.what() << (elsewhere.empty() ? "" : "; " + elsewhere) << "\n";
+  } catch (const std::exception& e) {
+    err << "osclab: --view: the visualizer failed: " << e.what() << "\n";
+  }
 }
 
 }  // namespace osclab::grader

@@ -5,7 +5,9 @@
 
 #include <iosfwd>
 #include <string>
+#include <vector>
 
+#include "engine/view.hpp"
 #include "grader/lab.hpp"
 
 namespace osclab::grader {
@@ -32,5 +34,12 @@ constexpr int kPracticeGraderError = 3;
 /// written, ...), kInterruptedExitCode (interrupt.hpp) interrupted. Temporary files the
 /// workers left in the output folder (`*.tmp.<pid>` of a killed worker) are removed.
 int practiceRun(const Lab& lab, const PracticeOptions& options, std::ostream& out, std::ostream& err);
+
+/// `--view`: plays `runs` in Simbody's visualizer at `speed` (engine/view.hpp) until every run
+/// was shown and the window's menu says quit, or Ctrl-C. No display or no visualizer is said on
+/// `err`, followed by `elsewhere` (where else the runs can be seen); it never changes an exit
+/// code. $OSCLAB_VIEW_ONCE: each run once, then return (tests).
+void playInView(const std::vector<ViewRun>& runs, double speed, const std::string& elsewhere, std::ostream& out,
+                std::ostream& err);
 
 }  // namespace osclab::grader

@@ -165,6 +165,8 @@
     ctx.fillStyle = "#ffffff";
     ctx.fillRect(0, 0, this.W, this.H);
     var vp = this.dim === 3 ? this.sphereViewport() : this.viewport;
+    // What a spatial arm's view shows now, in the camera's coordinates (read by the tests).
+    if (this.dim === 3) this.canvas.setAttribute("data-view-viewport", vp.join(" "));
     var map = transform(vp, this.W, this.H);
     function px(p) { var q = self.project(p); return map(q[0], q[1]); }
     if (this.dim === 3) this.drawFloor(ctx, px);

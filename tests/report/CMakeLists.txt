@@ -20,12 +20,19 @@ if(TARGET osclab)
   add_test(NAME report.pages COMMAND test_report_browser "[.pages]")
   set_tests_properties(report.pages PROPERTIES FIXTURES_SETUP report_pages LABELS "browser")
   catch_discover_tests(test_report_browser PROPERTIES LABELS "browser" FIXTURES_REQUIRED report_pages TIMEOUT 120)
-  # The live view under Xvfb (hidden tag [.view]): on demand only, -DOSCLAB_TEST_VIEW=ON. On this
-  # loaded 2-core machine about one run in two lost the visualizer's connection right after its
-  # first frame (osclab then died of SIGPIPE, now ignored), so it is not yet part of the suite.
-  option(OSCLAB_TEST_VIEW "Run the --view test under Xvfb (simbody-visualizer, xvfb-run, import)" OFF)
-  if(OSCLAB_TEST_VIEW)
+  # The live view under Xvfb (hidden tag [.view]): Simbody's visualizer on a virtual display,
+  # screenshot with ImageMagick's import. On by default where the three programs are there
+  # (setup.sh installs them); -DOSCLAB_TEST_VIEW=OFF leaves it out.
+  option(OSCLAB_TEST_VIEW "Run the --view test under Xvfb (simbody-visualizer, xvfb-run, import)" ON)
+  find_program(OSCLAB_XVFB_RUN xvfb-run)
+  find_program(OSCLAB_IMPORT import)
+  find_program(OSCLAB_VISUALIZER simbody-visualizer
+               PATHS /usr/lib/x86_64-linux-gnu/simbody/libexec /usr/lib/aarch64-linux-gnu/simbody/libexec
+                     /usr/libexec/simbody NO_DEFAULT_PATH)
+  if(OSCLAB_TEST_VIEW AND (NOT OSCLAB_XVFB_RUN OR NOT OSCLAB_IMPORT OR NOT OSCLAB_VISUALIZER))
+    message(STATUS "The --view test is left out: it needs xvfb-run, import (imagemagick) and simbody-visualizer (./setup.sh installs them)")
+  elseif(OSCLAB_TEST_VIEW)
     add_test(NAME report.view_under_xvfb COMMAND test_report_browser "[.view]")
-    set_tests_properties(report.view_under_xvfb PROPERTIES LABELS "view" RUN_SERIAL ON TIMEOUT 180)
-  endif()
+    set_tests_properties(report.view_under_xvfb PROPERTIES LABELS "view;browser" RUN_SERIAL ON TIMEOUT 180)
+endif()
 endif()

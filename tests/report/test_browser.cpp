@@ -129,6 +129,11 @@ TEST_CASE("make the pages the browser tests open", "[.pages]") {
               "' --out evil >/dev/null 2>&1") == 1);
   REQUIRE(fs::exists(kPages / "reference" / "report.html"));
   REQUIRE(fs::exists(kPages / "evil" / "report.html"));
+  // A spatial arm (the UR5e), for the 3-D view.
+  fs::copy_file(fs::path(OSCLAB_REPORT_FIXTURES) / "view_solution.lua", kPages / "view_solution.lua");
+  REQUIRE(run("cd '" + kPages.string() + "' && '" OSCLAB_EXE "' '" OSCLAB_REPORT_FIXTURES "/spatial_lab.lua' --solution "
+              "view_solution.lua --out spatial >/dev/null 2>&1") == 0);
+  REQUIRE(fs::exists(kPages / "spatial" / "report.html"));
 }
 
 TEST_CASE("lab 03's report opens with no console error, requests nothing but itself, and draws the tip at t = 0 where the recording says x(0) is", "[browser]") {
@@ -235,6 +240,57 @@ TEST_CASE("two slider positions differ where the arm moved and nowhere else", "[
   CHECK(b.errors().empty());
 }
 
+TEST_CASE("a spatial arm's view draws the tip where the camera puts x(t), and turning the view moves it there", "[browser]") {
+  Browser b(scratch());
+  const fs::path page = kPages / "spatial" / "report.html";
+  b.open(url(page, "#t=1.2"), 1280, 800);
+  CHECK(b.errors().empty());
+  const Csv csv(kPages / "spatial" / "move.csv");
+  const std::size_t last = csv.rowAt(1.2);
+  const double p[3] = {csv.at(last, "x1 [m]"), csv.at(last, "x2 [m]"), csv.at(last, "x3 [m]")};
+  // Turn the view with its controls, as a person drags the sliders.
+  auto turn = [&](int azimuth, int elevation) {
+    b.evaluate("(function(){ var s = document.querySelector('section.experiment');"
+               "var a = s.querySelector('input.azimuth'), e = s.querySelector('input.elevation');"
+               "a.value = '" + std::to_string(azimuth) + "'; a.dispatchEvent(new Event('input'));"
+               "e.value = '" + std::to_string(elevation) + "'; e.dispatchEvent(new Event('input')); })()");
+    const Json j = b.evaluate(
+        "(function(){ var c = document.querySelector('section.experiment canvas.arm'); c.scrollIntoView({block: 'start'});"
+        "var r = c.getBoundingClientRect(); return {left: r.left, top: r.top, width: r.width, height: r.height,"
+        "vp: c.getAttribute('data-view-viewport')}; })()");
+    View v{j["left"], j["top"], j["width"], j["height"], 0, 0, 0, 0};
+    std::istringstream vp(j.at("vp").get<std::string>());
+    vp >> v.x0 >> v.x1 >> v.y0 >> v.y1;
+    // The orthographic camera at azimuth a, elevation e, z up (report.js, `project`), written
+    // here again from its definition: screen right = (-sin a, cos a, 0), screen up =
+    // cos e z - sin e (cos a x + sin a y).
+    const double a = azimuth * M_PI / 180, e = elevation * M_PI / 180;
+    const double depth = std::cos(a) * p[0] + std::sin(a) * p[1];
+    return v.pixel(-std::sin(a) * p[0] + std::cos(a) * p[1], std::cos(e) * p[2] - std::sin(e) * depth);
+  };
+  auto tipAt = [&](const Image& shot, std::pair<double, double> at) {
+    int hits = 0;  // the tip: a disc of radius 6 px in the first run's colour (#1f77b4)
+    for (int dy = -2; dy <= 2; ++dy)
+      for (int dx = -2; dx <= 2; ++dx)
+        hits += near(shot.at(int(std::lround(at.first)) + dx, int(std::lround(at.second)) + dy), 0x1f, 0x77, 0xb4);
+    return hits;
+  };
+  // From the front (looking along +x: y to the right, z up) and from the side (along -y).
+  const auto front = turn(0, 0);
+  const Image frontShot = decodePng(b.screenshot());
+  const auto side = turn(90, 0);
+  const Image sideShot = decodePng(b.screenshot());
+  INFO("x(1.2) = (" << p[0] << ", " << p[1] << ", " << p[2] << ") m; front pixel (" << front.first << ", " << front.second
+                    << "), side pixel (" << side.first << ", " << side.second << ")");
+  CHECK(tipAt(frontShot, front) == 25);
+  CHECK(tipAt(sideShot, side) == 25);
+  // The two views put the tip at different places on screen, and each shows it only at its own.
+  REQUIRE(std::hypot(front.first - side.first, front.second - side.second) > 20);
+  CHECK(tipAt(frontShot, side) < 5);
+  CHECK(tipAt(sideShot, front) < 5);
+  CHECK(b.errors().empty());
+}
+
 TEST_CASE("the report fits a phone's width", "[browser]") {
   Browser b(scratch());
   b.open(url(kPages / "reference" / "report.html"), 390, 844, true);
@@ -304,21 +360,24 @@ TEST_CASE("osclab grade --out writes report.html with every check and animates o
   CHECK_FALSE(fs::exists(dir / "practice" / "report.html"));
 }
 
-TEST_CASE("osclab --view under Xvfb shows the arm's pixels where its pose says", "[.view]") {
-  const fs::path dir = kPages.parent_path() / "view";
+/// Runs `args` (a lab or a script holding the two-link arm still at q = (0.5, 0.9)) with --view
+/// under Xvfb, captures the screen 1.5 s after `playing` appears in the log, and checks that the
+/// arm's pixels are where the camera the log reports puts them. Returns the screenshot's path.
+fs::path checkViewShowsHeldArm(const std::string& name, const std::string& args, const std::string& playing) {
+  const fs::path dir = kPages.parent_path() / name;
   fs::remove_all(dir);
   fs::create_directories(dir);
-  const std::string lab = std::string(OSCLAB_REPORT_FIXTURES) + "/view_lab.lua";
-  // The view plays in real time: 1.5 s into the 4 s run the screen is captured.
-  const std::string script = "OSCLAB_VIEW_ONCE=1 '" OSCLAB_EXE "' '" + lab + "' --out '" + (dir / "out").string() +
+  const std::string script = "OSCLAB_VIEW_ONCE=1 '" OSCLAB_EXE "' " + args + " --out '" + (dir / "out").string() +
                              "' --view > '" + (dir / "log").string() + "' 2>&1 & pid=$!\n"
-                             "for i in $(seq 1 300); do grep -q 'view: playing still' '" + (dir / "log").string() +
+                             "for i in $(seq 1 300); do grep -q '" + playing + "' '" + (dir / "log").string() +
                              "' && break; sleep 0.1; done\nsleep 1.5\nimport -window root '" + (dir / "shot.png").string() +
                              "'\nwait $pid\n";
   std::ofstream(dir / "run.sh") << script;
   REQUIRE(run("timeout 120 xvfb-run -a -s '-screen 0 1024x768x24' bash '" + (dir / "run.sh").string() + "' >/dev/null 2>&1") == 0);
   const std::string log = readText(dir / "log");
   INFO(log);
+  REQUIRE(log.find(playing) != std::string::npos);
+  CHECK(log.find("failed") == std::string::npos);
   // The camera the view says it chose: it faces the x-y plane from +z, with the vertical field of view.
   const auto at = log.find("camera: centre (");
   REQUIRE(at != std::string::npos);
@@ -356,8 +415,20 @@ TEST_CASE("osclab --view under Xvfb shows the arm's pixels where its pose says",
   // ... and not where the arm is not: above the base, left of the forearm, the background.
   const auto [nx, ny] = pixel(0.2, 1.2);
   CHECK(near(shot.at(int(std::lround(nx)), int(std::lround(ny))), 255, 255, 255, 10));
+  return dir / "shot.png";
+}
+
+TEST_CASE("osclab --view under Xvfb shows the arm's pixels where its pose says", "[.view]") {
+  const fs::path shot = checkViewShowsHeldArm(
+      "view", "'" + std::string(OSCLAB_REPORT_FIXTURES) + "/view_lab.lua'", "view: playing still");
   fs::create_directories(OSCLAB_SCREENSHOT_DIR);
-  fs::copy_file(dir / "shot.png", fs::path(OSCLAB_SCREENSHOT_DIR) / "view_still.png", fs::copy_options::overwrite_existing);
+  fs::copy_file(shot, fs::path(OSCLAB_SCREENSHOT_DIR) / "view_still.png", fs::copy_options::overwrite_existing);
+}
+
+TEST_CASE("osclab SCRIPT.lua --view plays a scratch script's runs", "[.view]") {
+  // The same still arm, simulated by a script that returns no lab.
+  checkViewShowsHeldArm("view-scratch", "'" + std::string(OSCLAB_REPORT_FIXTURES) + "/view_scratch.lua'",
+                        "view: playing view_scratch: held still");
 }
 
 TEST_CASE("osclab --view without a display says so, and the report is still written", "[view]") {
@@ -370,5 +441,22 @@ TEST_CASE("osclab --view without a display says so, and the report is still writ
   const std::string log = readText(dir / "log");
   INFO(log);
   CHECK(log.find("osclab: --view: no display (DISPLAY is not set)") != std::string::npos);
+  CHECK(log.find("report.html shows the same runs") != std::string::npos);
   CHECK(fs::exists(dir / "out" / "report.html"));
+}
+
+TEST_CASE("osclab SCRIPT.lua --view without a display says so and where the script's files are", "[view]") {
+  const fs::path dir = kPages.parent_path() / "view-scratch-no-display";
+  fs::remove_all(dir);
+  fs::create_directories(dir);
+  const std::string script = std::string(OSCLAB_REPORT_FIXTURES) + "/view_scratch.lua";
+  // A scratch script has run completely: exit 0 whether or not a window could open.
+  REQUIRE(run("env -u DISPLAY '" OSCLAB_EXE "' '" + script + "' --out '" + (dir / "out").string() + "' --view > '" +
+              (dir / "log").string() + "' 2>&1") == 0);
+  const std::string log = readText(dir / "log");
+  INFO(log);
+  CHECK(log.find("final error") != std::string::npos);
+  CHECK(log.find("osclab: --view: no display (DISPLAY is not set)") != std::string::npos);
+  CHECK(log.find("what the script wrote is in " + (dir / "out").string() + "/") != std::string::npos);
+  CHECK(log.find("report.html") == std::string::npos);
 }
