@@ -21,6 +21,7 @@
 #include "grader/untrusted.hpp"
 
 #include <algorithm>
+#include <atomic>
 #include <chrono>
 #include <cmath>
 #include <cstdio>
@@ -73,6 +74,17 @@ constexpr int kMaxCopyItems = 100000;
 
 enum class Abort { None, Timeout, Instructions, Memory, Forbidden, BadResult };
 
+// Tests only (simulateDeschedulingForTests): every read of the sandbox's wall clock is this much
+// later than the one before, as if the thread were descheduled between any two reads.
+std::atomic<std::int64_t> gDeschedulingNs{0}, gSkewNs{0};
+
+// The wall clock of the hang guard and the hook's intervals.
+Clock::time_point wallNow() {
+  const std::int64_t step = gDeschedulingNs.load(std::memory_order_relaxed);
+  if (step == 0) return Clock::now();
+  return Clock::now() + std::chrono::nanoseconds(gSkewNs.fetch_add(step, std::memory_order_relaxed) + step);
+}
+
 // The CPU time this thread has used, in seconds (a system call: read every kCpuCheckInterval).
 double threadCpuSeconds() {
   timespec ts{};
@@ -103,6 +115,7 @@ struct Sandbox {
   Clock::time_point callStart{}, deadline{};  // deadline: the hang guard
   Clock::time_point lastHook{}, lastCpuCheck{};
   int slowIntervals = 0;     // consecutive hook intervals slower than kSlowInterval
+  double cpuAtSlowHook = -1; // the thread's CPU clock at the hook that ended the last slow interval
   std::int64_t runInstructionsUsed = 0;  // by the calls that ended (the run's total)
   Abort abort = Abort::None;
   std::string abortText;     // capacity reserved up front: the allocator may set it
@@ -166,9 +179,13 @@ void* sandboxAlloc(void* ud, void* ptr, std::size_t osize, std::size_t nsize) {
 // system call, so it is read every kCpuCheckInterval of wall time, not at every hook.
 // Some instructions are slow (comparing or concatenating strings of megabytes: a few ms each at
 // the 64 MiB limit), so a limit can be overshot by at most one interval of them; a thread whose
-// intervals keep being that slow (two in a row over kSlowInterval) is switched to a check per
-// instruction. That switch happens at most once per thread: lua_sethook walks the whole call
-// stack, so it must not be called often.
+// intervals keep being that slow (two in a row over kSlowInterval of wall time, the second also
+// of CPU time) is switched to a check per instruction. The CPU clock confirms it because on a
+// loaded machine a thread descheduled between two hooks sees slow wall-clock intervals of fast
+// instructions: switching then made every instruction dearer, and a call just under the
+// instruction budget ran into the CPU-time limit instead (the grade's reason depended on load).
+// The switch happens at most once per call: lua_sethook walks the whole call stack, so it must
+// not be called often.
 // Coroutines inherit the hook from the thread that creates them (lua_newthread copies it).
 std::string limitText(Impl* I, const char* limit, const std::string& amount) {
   const std::string what = I->function ? "the call to '" + *I->function + "'" : "loading " + I->displayName;
@@ -206,6 +223,26 @@ void checkCpu(lua_State* L, Impl* I, Clock::time_point now) {
   }
 }
 
+void countHook(lua_State* L, lua_Debug*);
+
+// Switches the hook to every instruction after two slow intervals in a row, the second slow in
+// CPU time too (see above). The CPU clock is read only at the end of a wall-slow interval.
+void watchForSlowInstructions(lua_State* L, Impl* I, Clock::time_point now) {
+  if (now - I->lastHook <= kSlowInterval) {
+    I->slowIntervals = 0;
+    return;
+  }
+  const double cpu = threadCpuSeconds();
+  const bool cpuSlow = I->slowIntervals > 0 && I->cpuAtSlowHook >= 0 &&
+                       cpu - I->cpuAtSlowHook > std::chrono::duration<double>(kSlowInterval).count();
+  I->cpuAtSlowHook = cpu;
+  I->slowIntervals = I->slowIntervals == 0 || cpuSlow ? I->slowIntervals + 1 : 1;
+  if (I->slowIntervals >= 2) {
+    I->slowIntervals = 0;
+    lua_sethook(L, countHook, LUA_MASKCOUNT, 1);
+  }
+}
+
 void countHook(lua_State* L, lua_Debug*) {
   Impl* I = implOf(L);
   if (!I->running) return;
@@ -224,7 +261,7 @@ void countHook(lua_State* L, lua_Debug*) {
                       "brought the run over " + count(I->limits.runInstructions) + " Lua instructions"));
     raiseAbort(L, I);
   }
-  const auto now = Clock::now();
+  const auto now = wallNow();
   if (now - I->lastCpuCheck >= kCpuCheckInterval) {
     I->lastCpuCheck = now;
     checkCpu(L, I, now);
@@ -235,13 +272,7 @@ void countHook(lua_State* L, lua_Debug*) {
                                           " of wall-clock time"));
     raiseAbort(L, I);
   }
-  if (interval > 1) {
-    I->slowIntervals = now - I->lastHook > kSlowInterval ? I->slowIntervals + 1 : 0;
-    if (I->slowIntervals >= 2) {
-      I->slowIntervals = 0;
-      lua_sethook(L, countHook, LUA_MASKCOUNT, 1);
-    }
-  }
+  if (interval > 1) watchForSlowInstructions(L, I, now);
   I->lastHook = now;
 }
 
@@ -1232,8 +1263,9 @@ void beginCall(Impl* I, const std::string* function) {
   I->abortText.clear();
   I->memoryHit = false;
   I->slowIntervals = 0;
+  I->cpuAtSlowHook = -1;
   I->cpuStart = -1;
-  I->callStart = I->lastHook = I->lastCpuCheck = Clock::now();
+  I->callStart = I->lastHook = I->lastCpuCheck = wallNow();
   I->deadline = I->callStart + std::chrono::duration_cast<Clock::duration>(
                                    std::chrono::duration<double>(I->limits.callWallSeconds));
   // Back to one hook per kHookInterval instructions if a slow call switched it to every
@@ -1485,6 +1517,10 @@ std::string StudentState::takeOutput() {
   out.swap(impl_->output);
   impl_->outputTruncated = false;
   return out;
+}
+
+void simulateDeschedulingForTests(std::chrono::nanoseconds perClockRead) {
+  gDeschedulingNs.store(perClockRead.count(), std::memory_order_relaxed);
 }
 
 }  // namespace osclab::grader

@@ -4,6 +4,7 @@
 // both practice runs (`osclab LAB.lua --solution FILE`) and grading, so they behave the same.
 #pragma once
 
+#include <chrono>
 #include <cstdint>
 #include <memory>
 #include <stdexcept>
@@ -95,5 +96,10 @@ class StudentState {
   struct Impl;
   std::unique_ptr<Impl> impl_;
 };
+
+/// Tests only: makes every read of the sandbox's wall clock (hook intervals, hang guard) come
+/// `perClockRead` after the one before, as on a machine so loaded that the grader's thread is
+/// descheduled between any two hooks. Zero (the default) turns it off.
+void simulateDeschedulingForTests(std::chrono::nanoseconds perClockRead);
 
 }  // namespace osclab::grader

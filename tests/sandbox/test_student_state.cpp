@@ -596,3 +596,48 @@ TEST_CASE("vectors and matrices cross both ways, and their metatables are out of
   CHECK_THAT(big.what(), Catch::Contains("inverse on a 300 x 300"));
 }
 #endif
+
+namespace {
+// Every read of the sandbox's wall clock 6 ms after the previous one while it lives: as if the
+// grader's thread were descheduled between any two hooks on a very loaded machine.
+struct Descheduled {
+  Descheduled() { osclab::grader::simulateDeschedulingForTests(std::chrono::milliseconds(6)); }
+  ~Descheduled() { osclab::grader::simulateDeschedulingForTests(std::chrono::nanoseconds(0)); }
+};
+}  // namespace
+
+TEST_CASE("load does not change which limit stops a call: slow wall-clock intervals of fast "
+          "instructions keep the hook's interval; slow instructions still get a check each",
+          "[sandbox][load]") {
+  SandboxLimits l = fastLimits();
+  l.callInstructions = 2'000'000;
+  l.callCpuSeconds = 1;
+  l.callWallSeconds = 1e6;  // the simulated descheduling adds 6 ms per hook: keep the hang guard out of it
+  l.memoryBytes = 64u << 20;
+  SECTION("fast instructions on a loaded machine") {
+    Loaded s("return { f = function() local i = 0; for k = 1, 100000 do i = i + k end return i end,\n"
+             "         g = function() while true do end end }", l);
+    Descheduled load;
+    // Every interval is slow by the wall clock, none by the CPU clock: no check per instruction
+    // (which would cost a clock read each and make the call many times dearer).
+    CHECK(callNumbers(s.state, "f", 0, 0) == 5000050000.0);
+    CHECK(lua_gethookcount(s.state.state()) == 100);
+    // The endless loop is stopped by the instruction budget, as on an idle machine, not by the
+    // CPU-time limit that a check per instruction would run it into.
+    auto e = errorOf([&] { callNumbers(s.state, "g", 0, 0); });
+    CHECK(std::string(e.what()) == "timeout: the call to 'g' executed more than 2e+06 Lua instructions "
+                                   "(the per-call instruction budget)");
+  }
+  SECTION("slow instructions, idle or loaded") {
+    // Matching a pattern along 1 MiB is about 2 ms of C work in one instruction: ~25 ms per
+    // hook interval of 100 instructions.
+    Loaded s("local a = string.rep('a', 1 << 20) .. 'b'\n"
+             "return { f = function() local n = 0; for k = 1, 60 do if a:match('^a*b') then n = n + 1 end end return n end }",
+             l);
+    CHECK(callNumbers(s.state, "f", 0, 0) == 60);
+    CHECK(lua_gethookcount(s.state.state()) == 1);
+    Descheduled load;
+    CHECK(callNumbers(s.state, "f", 0, 0) == 60);
+    CHECK(lua_gethookcount(s.state.state()) == 1);
+  }
+}
