@@ -38,6 +38,8 @@ struct Walk {
   std::size_t entries = 0;
 };
 
+bool isMacMetadata(const std::string& name) { return name == "__MACOSX" || name.rfind("._", 0) == 0; }
+
 // Every entry below the open folder `folderFd` (`rel` below the submission): links and special
 // files refused, .lua files collected. Never follows a link (fstatat AT_SYMLINK_NOFOLLOW,
 // openat O_NOFOLLOW), so the walk stays inside the submission whatever it holds.
@@ -66,6 +68,9 @@ void walk(int folderFd, const std::string& rel, int depth, Walk& w) {
     const std::string shown = w.shown + "/" + escapeName(path);
     struct stat st {};
     if (::fstatat(::dirfd(dir), name.c_str(), &st, AT_SYMLINK_NOFOLLOW) != 0) continue;  // gone meanwhile
+    // macOS's archiver adds metadata beside each file (__MACOSX/._my04.lua, AppleDouble): not a
+    // solution, though its name ends in .lua.
+    if (isMacMetadata(name)) continue;
     if (S_ISDIR(st.st_mode)) {
       if (depth + 1 > kMaxSubmissionDepth)
         throw RefusedSubmission(shown + " is more than " + std::to_string(kMaxSubmissionDepth) +

@@ -162,6 +162,18 @@ TEST_CASE("a submission folder: its only .lua file, or the one named after the l
   CHECK_THROWS_WITH(findSolutionFile(*lab, dir / "absent"), Contains("no such file or folder"));
 }
 
+TEST_CASE("a folder zipped on a Mac: the archiver's metadata files are not solutions", "[grading]") {
+  auto lab = Lab::load(fixture("mini_lab.lua"));
+  TempDir dir;
+  // What Finder's "Compress" puts beside my_answer.lua: AppleDouble files in __MACOSX/ (and, on
+  // a disk without resource forks, ._ files beside the real ones).
+  osclab::test::writeText(dir / "my_answer.lua", "return {}");
+  std::filesystem::create_directories(dir.path / "__MACOSX");
+  osclab::test::writeText(dir.path / "__MACOSX" / "._my_answer.lua", "Mac OS X        ATTR (AppleDouble metadata)");
+  osclab::test::writeText(dir / "._my_answer.lua", "Mac OS X        ATTR (AppleDouble metadata)");
+  CHECK(findSolutionFile(*lab, dir.path.string()) == dir / "my_answer.lua");
+}
+
 TEST_CASE("only the reference runs that checks read are asked for", "[grading][references]") {
   auto lab = Lab::load(fixture("mini_lab.lua"));
   std::vector<std::string> asked;
