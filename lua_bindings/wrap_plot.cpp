@@ -1,17 +1,20 @@
-// Plots from Lua: osclab.plot, osclab.plot_xy, osclab.animate, osclab.plot_terminal and the same
-// as Result methods (res:plot{ "q", "q_d", file = "q.png" }), over plot/ (gnuplot). The arm is
+// Plots from Lua: osclab.plot, osclab.plot_xy, osclab.plot_3d, osclab.plot_orientation_error,
+// osclab.animate, osclab.plot_terminal and the same as Result methods (res:plot{ "q", "q_d", file = "q.png" }), over plot/ (gnuplot). The arm is
 // drawn from joint positions computed here: a Model of the run's plant, set to the recorded q at
 // each snapshot.
 //
 // Each returns the path written (the text, for plot_terminal), or nil and the reason when gnuplot
 // is missing; the first skipped plot of a state also says so on stderr, once, so a lab run tells
 // why its plots are absent and goes on writing its CSVs.
+#include <algorithm>
 #include <cmath>
 #include <cstdio>
 #include <cstring>
 #include <map>
+#include <optional>
 
 #include "engine/model.hpp"
+#include "engine/orientation.hpp"
 #include "lua_bindings/bindings.hpp"
 #include "lua_bindings/runtime.hpp"
 #include "plot/plot.hpp"
@@ -320,6 +323,182 @@ int plotMethod(lua_State* L) { return timeSeries(L, 1, false); }
 int plotTerminalFn(lua_State* L) { return timeSeries(L, 0, true); }
 int plotTerminalMethod(lua_State* L) { return timeSeries(L, 1, true); }
 
+// ---- 3-D picture ---------------------------------------------------------------------------
+
+/// Whether a run's arm moves in space (task "position" or "pose"): drawn in 3-D, not in a plane.
+bool isSpatial(const LuaResult& r) {
+  const auto* arm = std::get_if<ArmDescription>(&r.plant);
+  return arm && arm->task != TaskSpace::Planar;
+}
+
+/// A rotation matrix from the value at `idx`: a 3x3 matrix (orthonormal, det +1 to 1e-6).
+bool toRotation(lua_State* L, int idx, Mat3& R, std::string& error) {
+  Mat m;
+  if (!toMatrix(L, idx, m, error)) return false;
+  if (m.rows() != 3 || m.cols() != 3) {
+    error = cat("a 3x3 rotation matrix expected, got ", m.rows(), "x", m.cols());
+    return false;
+  }
+  R = m;
+  if (!R.allFinite() || (R.transpose() * R - Mat3::Identity()).norm() > 1e-6 || R.determinant() < 0) {
+    error = "a rotation matrix expected (R^T R = I, det R = +1), got one that is not";
+    return false;
+  }
+  return true;
+}
+
+/// One target or frame at the top of the stack: a point { x, y, z }, a pose vector
+/// { x, y, z, rx, ry, rz } (position, rotation vector as in x_d), or a table { p = ..., R = ... }.
+/// Returns "" or what was wrong.
+std::string readPlace(lua_State* L, std::optional<Vec3>& point, std::optional<plot::Frame>& frame) {
+  if (lua_type(L, -1) == LUA_TTABLE) {
+    const int pType = lua_getfield(L, -1, "p");
+    lua_pop(L, 1);
+    if (pType != LUA_TNIL) {
+      plot::Frame f;
+      std::string error;
+      lua_getfield(L, -1, "p");
+      Vec p;
+      bool ok = toVector(L, -1, p, error);
+      lua_pop(L, 1);
+      if (!ok || p.size() != 3 || !p.allFinite()) return ok ? cat("p: 3 finite numbers expected, got ", p.size()) : "p: " + error;
+      f.p = p;
+      if (lua_getfield(L, -1, "R") != LUA_TNIL) {
+        ok = toRotation(L, -1, f.R, error);
+        lua_pop(L, 1);
+        if (!ok) return "R: " + error;
+        frame = f;
+      } else {
+        lua_pop(L, 1);
+      }
+      point = f.p;
+      return "";
+    }
+  }
+  Vec v;
+  std::string error;
+  if (!toVector(L, -1, v, error)) return "a point { x, y, z }, a pose { x, y, z, rx, ry, rz } or { p = ..., R = ... } expected: " + error;
+  if (!v.allFinite()) return "the numbers must be finite";
+  if (v.size() == 2 || v.size() == 3) {
+    point = Vec3(v(0), v(1), v.size() == 3 ? v(2) : 0.0);
+    return "";
+  }
+  if (v.size() == 6) {
+    point = v.head<3>();
+    frame = plot::Frame{v.head<3>(), expMap(v.tail<3>())};
+    return "";
+  }
+  return cat("a point of 3 numbers or a pose of 6 (position, rotation vector) expected, got ", v.size(), " numbers");
+}
+
+/// `target`, `targets` (points or poses) and `frames` (poses drawn as triads only).
+void placesOf(lua_State* L, const Options& o, std::vector<Vec3>& points, std::vector<plot::Frame>& frames) {
+  auto one = [&](const char* key, bool asFrame, lua_Integer item) {
+    std::optional<Vec3> point;
+    std::optional<plot::Frame> frame;
+    std::string error = readPlace(L, point, frame);
+    if (error.empty() && asFrame && !frame) error = "a pose { x, y, z, rx, ry, rz } or { p = ..., R = ... } expected, got a point";
+    if (!error.empty()) {
+      lua_pop(L, item ? 2 : 1);
+      o.fail(key, item ? cat("item ", item, ": ", error) : error);
+    }
+    if (point && !asFrame) points.push_back(*point);
+    if (frame) frames.push_back(*frame);
+  };
+  if (o.push("target") != LUA_TNIL) one("target", false, 0);
+  lua_pop(L, 1);
+  for (const char* key : {"targets", "frames"}) {
+    int t = o.push(key);
+    if (t == LUA_TNIL) {
+      lua_pop(L, 1);
+      continue;
+    }
+    if (t != LUA_TTABLE) {
+      std::string got = typeName(L, -1);
+      lua_pop(L, 1);
+      o.fail(key, "a list of points or poses expected, got " + got);
+    }
+    const lua_Integer n = static_cast<lua_Integer>(lua_rawlen(L, -1));
+    for (lua_Integer i = 1; i <= n; ++i) {
+      lua_rawgeti(L, -1, i);
+      one(key, std::strcmp(key, "frames") == 0, i);
+      lua_pop(L, 1);
+    }
+    lua_pop(L, 1);
+  }
+}
+
+/// `desired`: a channel name, or false to leave the desired path out.
+std::string desiredOption(lua_State* L, const Options& o) {
+  if (o.push("desired") == LUA_TBOOLEAN) {
+    bool on = lua_toboolean(L, -1);
+    lua_pop(L, 1);
+    if (on) o.fail("desired", "a channel name or false expected, got true");
+    return "";
+  }
+  lua_pop(L, 1);
+  return o.string("desired", "x_d");
+}
+
+int snapshotsOption(const Options& o) {
+  int snapshots = o.integer("snapshots", kDefaultSnapshots);
+  if (snapshots < 0 || snapshots > kMaxSnapshots)
+    o.fail("snapshots", cat("a number of arm drawings from 0 to ", kMaxSnapshots, " expected, got ", snapshots));
+  return snapshots;
+}
+
+/// The 3-D picture from options already checked against `o`'s keys (plot_3d's, or plot_xy's
+/// for a spatial arm).
+int picture3D(lua_State* L, const Options& o, const std::vector<LuaResult*>& results) {
+  const int snapshots = snapshotsOption(o);
+  plot::Plot3DSpec spec;
+  placesOf(L, o, spec.targets, spec.frames);
+  spec.path = o.string("path", "x");
+  spec.desired = desiredOption(L, o);
+  spec.title = o.string("title", "");
+  if (o.has("desired_frames")) spec.desiredFrames = o.boolean("desired_frames", true);
+  if (o.has("triad_length")) spec.triadLength = o.positive("triad_length", 0.1);
+  plot::Output out = fileOutput(L, o, "a file name ending in .png, .svg or .pdf");
+  std::vector<plot::Run> runs = runsOf(results);
+  for (size_t i = 0; i < results.size(); ++i)
+    spec.runs.push_back({runs[i], armAt(*results[i], plot::snapshotRows(rowsOf(*results[i]), snapshots))});
+  return pushOutcome(L, plot::plot3D(spec, out), false);
+}
+
+int plot3DCall(lua_State* L, int selfArg) {
+  const int arg = selfArg + 1;
+  PlotOptions p = splitOptions(L, arg, false);
+  std::vector<const char*> keys = {"snapshots", "target", "targets", "frames", "desired_frames", "triad_length",
+                                   "path", "desired", "title", "file", "size"};
+  if (!selfArg) keys.push_back("results");
+  Options o(L, p.copyIdx, arg, keys);
+  std::vector<LuaResult*> results = selfArg ? std::vector<LuaResult*>{&selfResult(L)} : resultList(L, o, "results");
+  return picture3D(L, o, results);
+}
+
+int plot3DFn(lua_State* L) { return plot3DCall(L, 0); }
+int plot3DMethod(lua_State* L) { return plot3DCall(L, 1); }
+
+// ---- Orientation error -----------------------------------------------------------------------
+
+int orientationErrorCall(lua_State* L, int selfArg) {
+  const int arg = selfArg + 1;
+  PlotOptions p = splitOptions(L, arg, false);
+  std::vector<const char*> keys = {"channel", "title", "file", "size"};
+  if (!selfArg) keys.push_back("results");
+  Options o(L, p.copyIdx, arg, keys);
+  std::vector<LuaResult*> results = selfArg ? std::vector<LuaResult*>{&selfResult(L)} : resultList(L, o, "results");
+  plot::OrientationErrorSpec spec;
+  spec.runs = runsOf(results);
+  spec.channel = o.string("channel", "e");
+  spec.title = o.string("title", "");
+  plot::Output out = fileOutput(L, o, "a file name ending in .png, .svg or .pdf");
+  return pushOutcome(L, plot::plotOrientationError(spec, out), false);
+}
+
+int orientationErrorFn(lua_State* L) { return orientationErrorCall(L, 0); }
+int orientationErrorMethod(lua_State* L) { return orientationErrorCall(L, 1); }
+
 // ---- XY stroboscope ------------------------------------------------------------------------
 
 int xyPlot(lua_State* L, int selfArg) {
@@ -330,22 +509,14 @@ int xyPlot(lua_State* L, int selfArg) {
   Options o(L, p.copyIdx, arg, keys);
 
   std::vector<LuaResult*> results = selfArg ? std::vector<LuaResult*>{&selfResult(L)} : resultList(L, o, "results");
-  int snapshots = o.integer("snapshots", kDefaultSnapshots);
-  if (snapshots < 0 || snapshots > kMaxSnapshots)
-    o.fail("snapshots", cat("a number of arm drawings from 0 to ", kMaxSnapshots, " expected, got ", snapshots));
+  // A plane view of an arm that moves in space would mislead: it gets the 3-D picture.
+  if (std::any_of(results.begin(), results.end(), [](const LuaResult* r) { return isSpatial(*r); }))
+    return picture3D(L, o, results);
+  int snapshots = snapshotsOption(o);
   plot::XYSpec spec;
   spec.targets = targetList(L, o);
   spec.path = o.string("path", "x");
-  // desired = false leaves the desired path out.
-  if (o.push("desired") == LUA_TBOOLEAN) {
-    bool on = lua_toboolean(L, -1);
-    lua_pop(L, 1);
-    if (on) o.fail("desired", "a channel name or false expected, got true");
-    spec.desired.clear();
-  } else {
-    lua_pop(L, 1);
-    spec.desired = o.string("desired", "x_d");
-  }
+  spec.desired = desiredOption(L, o);  // false leaves the desired path out
   spec.title = o.string("title", "");
   plot::Output out = fileOutput(L, o, "a file name ending in .png, .svg or .pdf");
 
@@ -403,6 +574,8 @@ int animateMethod(lua_State* L) { return animation(L, 1); }
 void openPlots(lua_State* L) {
   const luaL_Reg fns[] = {{"plot", wrap<plotFn>},
                           {"plot_xy", wrap<plotXYFn>},
+                          {"plot_3d", wrap<plot3DFn>},
+                          {"plot_orientation_error", wrap<orientationErrorFn>},
                           {"animate", wrap<animateFn>},
                           {"plot_terminal", wrap<plotTerminalFn>},
                           {nullptr, nullptr}};
@@ -414,6 +587,8 @@ void openPlots(lua_State* L) {
     if (lua_getfield(L, -1, "methods") == LUA_TTABLE) {
       const luaL_Reg methods[] = {{"plot", wrap<plotMethod>},
                                   {"plot_xy", wrap<plotXYMethod>},
+                                  {"plot_3d", wrap<plot3DMethod>},
+                                  {"plot_orientation_error", wrap<orientationErrorMethod>},
                                   {"animate", wrap<animateMethod>},
                                   {"plot_terminal", wrap<plotTerminalMethod>},
                                   {nullptr, nullptr}};

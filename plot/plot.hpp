@@ -1,5 +1,6 @@
 // Plots of recorded runs, drawn by gnuplot: time series, the tip's XY path with the arm drawn at
-// snapshots (the stroboscope picture), overlays of several runs, an animated GIF of the arm, and
+// snapshots (the stroboscope picture), its 3-D counterpart for spatial arms (isometric, top,
+// front and side views with target frames), the orientation error of pose tasks, overlays of several runs, an animated GIF of the arm, and
 // a text plot for the terminal. Plain C++: no Lua, no Simbody, no Model. Whoever draws an arm
 // computes its joint positions (Model::jointPositions) and passes them in as plain vectors.
 //
@@ -11,6 +12,7 @@
 
 #include <stdexcept>
 #include <string>
+#include <utility>
 #include <vector>
 
 #include "engine/recording.hpp"
@@ -134,12 +136,82 @@ struct AnimationSpec {
   std::string title;
 };
 
+/// A coordinate frame to draw as a small axis triad: origin p and rotation R, whose columns are
+/// the frame's x, y, z axes in ground (drawn red, green, blue).
+struct Frame {
+  Vec3 p = Vec3::Zero();
+  Mat3 R = Mat3::Identity();
+};
+
+/// The 3-D stroboscope picture of a spatial arm (z up): an isometric view, the largest panel,
+/// and three orthographic panels, top (x-y), front (x-z) and side (y-z), all at one scale and
+/// each with equal scaling on its axes. In every panel: the arm at its snapshots (links as lines,
+/// joints as circles, light to dark with time), the tip's path (channel `path`, components 1-3),
+/// the desired path dashed (a constant one is marked as a target), targets as crosses and frames
+/// as axis triads. Several runs overlay in different colours; the legend is below the panels.
+struct Plot3DSpec {
+  std::vector<XYRun> runs;       // the arm's joint positions as 3-D points
+  std::vector<Vec3> targets;     // marked with a cross
+  std::vector<Frame> frames;     // drawn as triads, e.g. target poses
+  std::string path = "x";        // tip position channel (width >= 3)
+  std::string desired = "x_d";   // drawn dashed when a run has it; "" to leave it out
+  /// When the desired channel is a pose (6 components: position, rotation vector v), also draw
+  /// the desired frame R_d = exp([v]x) at each snapshot row (once for a set point).
+  bool desiredFrames = true;
+  double triadLength = 0;        // metres; 0: 10% of the picture's largest extent
+  std::string title;
+};
+
+/// Where one orthographic panel of the 3-D picture sits on the image and what it shows, so that
+/// a point's pixel is known: pixel = left + (p[h] - h0) / (h1 - h0) (right - left), and
+/// likewise vertically, with image rows counted from the top.
+struct PanelMapping {
+  std::string name;          // "top (x-y)", "front (x-z)", "side (y-z)"
+  int horizontal = 0, vertical = 1;  // the coordinates shown: 0 x, 1 y, 2 z
+  double left = 0, right = 0, top = 0, bottom = 0;  // the plot area in pixels
+  double h0 = 0, h1 = 0, v0 = 0, v1 = 0;             // its data ranges (metres)
+  /// The pixel (column, row) where gnuplot draws point p.
+  std::pair<double, double> pixelOf(const Vec3& p) const {
+    return {left + (p[horizontal] - h0) / (h1 - h0) * (right - left),
+            bottom - (p[vertical] - v0) / (v1 - v0) * (bottom - top)};
+  }
+};
+
+struct Plot3DLayout {
+  int width = 0, height = 0;          // the image
+  std::vector<PanelMapping> panels;   // top, front, side
+};
+
+/// The layout plot3D uses for `spec` on `output`: image size, panel rectangles and ranges.
+Plot3DLayout plot3DLayout(const Plot3DSpec& spec, const Output& output);
+
+/// The orientation error of pose-task runs over time: the angle |e_R| in degrees, and the
+/// three components of the rotation vector e_R (rows 4-6 of the error channel, a pose task's
+/// log(R_d R^T)^vee) in degrees. Runs without orientation rows are an error naming the run.
+struct OrientationErrorSpec {
+  std::vector<Run> runs;
+  std::string channel = "e";  // a pose task's error: 3 position rows, then the rotation vector
+  std::string title;
+};
+
+/// The angle |e_R| (deg) and the components of e_R (deg) of one run, row by row.
+struct OrientationErrorSeries {
+  std::vector<double> t, angle;
+  std::vector<Vec3> components;
+};
+/// Reads rows 4-6 of `channel` of `run` (throws PlotError when it is not a pose task's error).
+OrientationErrorSeries orientationErrorSeries(const Run& run, const std::string& channel = "e");
+
 /// Upper bound on animation frames (GIF size and gnuplot time grow with it).
 constexpr int kMaxAnimationFrames = 1000;
 
 PlotResult plotTimeSeries(const TimeSeriesSpec& spec, const Output& output,
                           const GnuplotSettings& settings = {});
 PlotResult plotXY(const XYSpec& spec, const Output& output, const GnuplotSettings& settings = {});
+/// Image files only (.png, .svg, .pdf): the four panels need pixels.
+PlotResult plot3D(const Plot3DSpec& spec, const Output& output, const GnuplotSettings& settings = {});
+PlotResult plotOrientationError(const OrientationErrorSpec& spec, const Output& output,
+                                const GnuplotSettings& settings = {});
 /// `output` must be a .gif file.
 PlotResult animateArm(const AnimationSpec& spec, const Output& output,
                       const GnuplotSettings& settings = {});

@@ -183,3 +183,72 @@ TEST_CASE("without gnuplot a Lua plot returns nil and the reason, and the script
   CHECK(fs::exists(f.dir() / "run.csv"));
   CHECK_FALSE(fs::exists(f.dir() / "q.png"));
 }
+
+TEST_CASE("spatial arms from Lua: the 3-D picture, plot_xy drawing it too, and the orientation error",
+          "[plot][lua][3d]") {
+  LuaFixture f("spatial");
+  // The UR5e from 'ready' to a pose 5 cm away in each axis and turned 0.3 rad about z, under
+  // operational-space computed torque (a perfect model).
+  REQUIRE(f.run(R"(
+    ur5e = osclab.ur5e_arm()
+    local q0 = ur5e:pose("ready")
+    local m = ur5e:model(q0)
+    R_target = osclab.exp_map{ 0, 0, 0.3 } * m.R
+    p_target = m.p + vec{ 0.05, 0.05, 0.05 }
+    local v = osclab.log_map(R_target)
+    local x_target = vec{ p_target[1], p_target[2], p_target[3], v[1], v[2], v[3] }
+    osc = osclab.simulate{ plant = ur5e, q0 = q0, duration = 0.4, rate = 500, label = "OSC",
+                           controller = osclab.cartesian_computed_torque{ kp = 100, kv = 20 },
+                           trajectory = osclab.set_point{ x = x_target } }
+    free = osclab.simulate{ plant = ur5e, q0 = q0, duration = 0.1, rate = 500, controller = osclab.zero_torque{} }
+  )") == "");
+  CHECK(f.eval("osc.status") == "completed");
+
+  // Errors first (they come before gnuplot is looked for).
+  CHECK_THAT(f.run("osc:plot_3d{ snapshot = 3, file = 'a.png' }"),
+             StartsWith("test:1:") && Contains("unknown option 'snapshot'; did you mean 'snapshots'?"));
+  CHECK_THAT(f.run("osc:plot_3d{ targets = { { p = p_target, R = mat{{1, 0, 0}, {0, 2, 0}, {0, 0, 1}} } }, file = 'a.png' }"),
+             Contains("option 'targets': item 1: R: a rotation matrix expected"));
+  CHECK_THAT(f.run("osc:plot_3d{ target = { 1, 2, 3, 4 }, file = 'a.png' }"),
+             Contains("option 'target': a point of 3 numbers or a pose of 6 (position, rotation vector) expected, got 4"));
+  CHECK_THAT(f.run("osc:plot_3d{ frames = { { 1, 2, 3 } }, file = 'a.png' }"),
+             Contains("option 'frames': item 1: a pose { x, y, z, rx, ry, rz } or { p = ..., R = ... } expected, got a point"));
+  CHECK_THAT(f.run("ct:plot_3d{ file = 'a.png' }"),
+             Contains("has 2 component(s); the 3-D path needs at least 3 (x, y, z) (a planar arm's picture is the XY plot, plot_xy)"));
+  CHECK_THAT(f.run("ct:plot_orientation_error{ file = 'oe.png' }"),
+             Contains("run 'computed_torque': channel 'e' has 2 component(s); the orientation error needs a pose task's"));
+  CHECK_THAT(f.run("free:plot_orientation_error{ file = 'oe.png' }"), Contains("has no channel 'e'"));
+  CHECK_THAT(f.run("osclab.plot_orientation_error{ results = { osc }, colour = 1, file = 'oe.png' }"),
+             Contains("valid options: channel, title, file, size, results"));
+  if (!haveGnuplot()) {
+    WARN("gnuplot not installed: Lua 3-D image tests skipped");
+    return;
+  }
+  std::string png = f.eval(R"(osc:plot_3d{ snapshots = 4, targets = { { p = p_target, R = R_target } },
+                                           title = "UR5e to a pose", file = "ur5e_3d.png" })");
+  CHECK(png == (f.dir() / "ur5e_3d.png").string());
+  PngInfo info = readPng(slurp(png));
+  CHECK(info.valid);
+  CHECK(info.width == 1200);
+  CHECK(info.height == 1000);
+  // plot_xy on a spatial arm draws the same 3-D picture, not a plane view.
+  std::string xy = f.eval(R"(osc:plot_xy{ snapshots = 4, file = "ur5e_xy.svg" })");
+  std::string err, text = slurp(xy);
+  CHECK(xmlRoot(text, &err) == "svg");
+  for (const char* s : {"isometric view", "top (x-y)", "front (x-z)", "side (y-z)", "target frame"}) CHECK_THAT(text, Contains(s));
+  // Overlays, and the 2-D arm's plot_xy is still the planar picture (800 wide, one panel).
+  std::string both = f.eval(R"(osclab.plot_3d{ results = { osc, free }, snapshots = 3, size = { 1000, 800 }, file = "both.png" })");
+  CHECK(readPng(slurp(both)).width == 1000);
+  std::string planar = f.eval(R"(ct:plot_xy{ file = "planar.svg" })");
+  text = slurp(planar);
+  CHECK(readPng(slurp(f.eval(R"(ct:plot_xy{ file = "planar.png" })"))).width == 800);
+  CHECK_THAT(text, !Contains("isometric view"));
+
+  std::string oe = f.eval(R"(osc:plot_orientation_error{ title = "UR5e orientation error", file = "oe.svg" })");
+  text = slurp(oe);
+  CHECK(xmlRoot(text, &err) == "svg");
+  for (const char* s : {"UR5e orientation error", "angle |e_R| [deg]", "rotation vector e_R [deg]", "e_R z"})
+    CHECK_THAT(text, Contains(s));
+  std::string two = f.eval(R"(osclab.plot_orientation_error{ results = { osc, osc }, file = "oe2.png" })");
+  CHECK(readPng(slurp(two)).height == 60 + 4 * 260);
+}
