@@ -479,6 +479,30 @@ function Result:summary() end
 ---@field file string
 ---@field size? integer[]
 
+---A frame to draw as an axis triad (x red, y green, z blue): origin p, rotation R (columns: its axes).
+---@class osclab.FramePlace
+---@field p osclab.VecLike
+---@field R? osclab.Mat
+
+---@class osclab.Plot3DOptions
+---@field snapshots? integer      arm drawings over the run (10)
+---@field target? osclab.VecLike|osclab.FramePlace   a point {x, y, z}, a pose {x, y, z, rx, ry, rz} or { p = ..., R = ... }
+---@field targets? (osclab.VecLike|osclab.FramePlace)[]
+---@field frames? (osclab.VecLike|osclab.FramePlace)[]  poses drawn as triads only
+---@field desired_frames? boolean  triads of a pose x_d at the snapshots (true)
+---@field triad_length? number     [m] (6% of the picture's largest extent)
+---@field path? string            ("x")
+---@field desired? string|false   ("x_d")
+---@field title? string
+---@field file string             .png, .svg or .pdf
+---@field size? integer[]         { width, height } [px] (1200 x 1000)
+
+---@class osclab.OrientationErrorOptions
+---@field channel? string         a pose task's error ("e"): rows 4-6 are the rotation vector
+---@field title? string
+---@field file string
+---@field size? integer[]
+
 ---@class osclab.AnimateOptions: osclab.PlotXYOptions
 ---@field frames? integer         (100)
 
@@ -497,10 +521,18 @@ function Result:summary() end
 ---@param opts osclab.PlotOptions
 ---@return string|nil path, string? why
 function Result:plot(opts) end
----The tip's XY path with the arm drawn at snapshots (equal axes).
+---The tip's XY path with the arm drawn at snapshots (equal axes); a spatial arm gets plot_3d's picture.
 ---@param opts osclab.PlotXYOptions
 ---@return string|nil path, string? why
 function Result:plot_xy(opts) end
+---A spatial arm in 3-D: an isometric view and top (x-y), front (x-z), side (y-z) views, target frames as triads.
+---@param opts osclab.Plot3DOptions
+---@return string|nil path, string? why
+function Result:plot_3d(opts) end
+---A pose task's orientation error over time: the angle |e_R| and the components of e_R, in degrees.
+---@param opts osclab.OrientationErrorOptions
+---@return string|nil path, string? why
+function Result:plot_orientation_error(opts) end
 ---An animated GIF of the arm.
 ---@param opts osclab.AnimateOptions
 ---@return string|nil path, string? why
@@ -633,6 +665,12 @@ function osclab.plot(opts) end
 ---@param opts osclab.PlotXYOptions|{results: osclab.Result|osclab.Result[]}
 ---@return string|nil path, string? why
 function osclab.plot_xy(opts) end
+---@param opts osclab.Plot3DOptions|{results: osclab.Result|osclab.Result[]}
+---@return string|nil path, string? why
+function osclab.plot_3d(opts) end
+---@param opts osclab.OrientationErrorOptions|{results: osclab.Result|osclab.Result[]}
+---@return string|nil path, string? why
+function osclab.plot_orientation_error(opts) end
 ---@param opts osclab.AnimateOptions|{result: osclab.Result}
 ---@return string|nil path, string? why
 function osclab.animate(opts) end

@@ -228,7 +228,8 @@ std::vector<plot::Run> runsOf(const std::vector<LuaResult*>& results) {
   return runs;
 }
 
-/// The arm's joint positions at recorded rows: the run's plant as a Model, set to the recorded q.
+/// The arm's joint positions at recorded rows: the run's plant as a Model, set to the recorded q;
+/// the ground origin first.
 plot::ArmSnapshots armAt(const LuaResult& r, const std::vector<int>& rows) {
   plot::ArmSnapshots s;
   if (!std::holds_alternative<ArmDescription>(r.plant)) return s;  // nothing to draw
@@ -244,6 +245,9 @@ plot::ArmSnapshots armAt(const LuaResult& r, const std::vector<int>& rows) {
     model.setState(qRow, zero);
     s.rows.push_back(row);
     s.joints.push_back(model.jointPositions());
+    // The base is the ground origin; a first joint above it (the Panda's at 0.333 m) stands on
+    // the base's column, drawn as the first link.
+    if (s.joints.back().front().norm() > 1e-9) s.joints.back().insert(s.joints.back().begin(), Vec3::Zero());
   }
   return s;
 }

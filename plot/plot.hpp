@@ -158,7 +158,7 @@ struct Plot3DSpec {
   /// When the desired channel is a pose (6 components: position, rotation vector v), also draw
   /// the desired frame R_d = exp([v]x) at each snapshot row (once for a set point).
   bool desiredFrames = true;
-  double triadLength = 0;        // metres; 0: 10% of the picture's largest extent
+  double triadLength = 0;        // metres; 0: 6% of the picture's largest extent
   std::string title;
 };
 

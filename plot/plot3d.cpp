@@ -132,7 +132,7 @@ Scene gather(const Plot3DSpec& spec, const std::string& what) {
   for (const Vec3& p : scene.targets) scene.box.add(p);
   for (const Frame& f : scene.frames) scene.box.add(f.p);
   const double size = std::max(scene.box.extent().maxCoeff(), 0.2);
-  scene.triad = spec.triadLength > 0 ? spec.triadLength : 0.1 * size;
+  scene.triad = spec.triadLength > 0 ? spec.triadLength : 0.06 * size;
   for (const Frame& f : scene.frames)
     for (int a = 0; a < 3; ++a) scene.box.add(f.p + scene.triad * f.R.col(a));
   return scene;
@@ -172,7 +172,7 @@ std::vector<std::pair<std::string, std::string>> legendEntries(const Plot3DSpec&
 constexpr int kLegendColumns = 2;
 constexpr double kIsoShare = 0.58;  // of the width: the isometric view
 // Orthographic panels: plot-area margins inside each panel's cell, pixels.
-constexpr int kPanelLeft = 68, kPanelRight = 18, kPanelTop = 22, kPanelBottom = 46;
+constexpr int kPanelLeft = 68, kPanelRight = 18, kPanelTop = 24, kPanelBottom = 50;
 
 struct Geometry {
   int width, height;
@@ -273,7 +273,7 @@ PlotResult plot3D(const Plot3DSpec& spec, const Output& output, const GnuplotSet
     enum Kind { Points, Coloured, Vectors } kind;
     std::string style;
   };
-  std::vector<Curve> curves;
+  std::vector<Curve> curves, tipPaths;
   const bool manyRuns = scene.runs.size() > 1;
   for (const auto& r : scene.runs) {
     const ArmSnapshots& arm = r.xy->arm;
@@ -306,7 +306,7 @@ PlotResult plot3D(const Plot3DSpec& spec, const Output& output, const GnuplotSet
       Vec3 p = rowPoint(*r.path, k);
       os << number(p.x()) << ' ' << number(p.y()) << ' ' << number(p.z()) << '\n';
     }
-    curves.push_back({addData(os.str()), Curve::Points, cat("with lines lw 2.5 lc rgb ", colourLiteral(r.colour))});
+    tipPaths.push_back({addData(os.str()), Curve::Points, cat("with lines lw 2.5 lc rgb ", colourLiteral(r.colour))});
   }
   if (!scene.frames.empty()) {
     std::ostringstream os;
@@ -316,8 +316,9 @@ PlotResult plot3D(const Plot3DSpec& spec, const Output& output, const GnuplotSet
         os << number(f.p.x()) << ' ' << number(f.p.y()) << ' ' << number(f.p.z()) << ' ' << number(d.x())
            << ' ' << number(d.y()) << ' ' << number(d.z()) << ' ' << kAxisColours[a] << '\n';
       }
-    curves.push_back({addData(os.str()), Curve::Vectors, "with vectors nohead lw 3 lc rgb variable"});
+    curves.push_back({addData(os.str()), Curve::Vectors, "with vectors nohead lw 2.5 lc rgb variable"});
   }
+  curves.insert(curves.end(), tipPaths.begin(), tipPaths.end());  // the paths over the triads along them
   if (!scene.targets.empty()) {
     std::ostringstream os;
     for (const Vec3& p : scene.targets) os << number(p.x()) << ' ' << number(p.y()) << ' ' << number(p.z()) << '\n';

@@ -6,6 +6,7 @@
 #include <filesystem>
 
 #include "formats.hpp"
+#include "pixels.hpp"
 #include "lua_bindings/osclab_lua.hpp"
 #include "plot/plot.hpp"
 
@@ -243,6 +244,24 @@ TEST_CASE("spatial arms from Lua: the 3-D picture, plot_xy drawing it too, and t
   text = slurp(planar);
   CHECK(readPng(slurp(f.eval(R"(ct:plot_xy{ file = "planar.png" })"))).width == 800);
   CHECK_THAT(text, !Contains("isometric view"));
+
+  // The picture of docs/plots.md (tools/update-docs-screenshots.sh copies it to docs/images/): a
+  // pose trajectory, 15 cm along a line while turning 0.6 rad about z, drawn with its desired
+  // frames at the snapshots.
+  REQUIRE(f.run(R"(
+    local q0 = ur5e:pose("ready")
+    local m = ur5e:model(q0)
+    local path = osclab.straight_line{ from = m.p, to = m.p + vec{ 0.0, 0.15, 0.1 }, duration = 1 }
+    track = osclab.simulate{ plant = ur5e, q0 = q0, duration = 1.2, rate = 500, label = "OSC",
+      controller = osclab.cartesian_computed_torque{ kp = 100, kv = 20 },
+      trajectory = osclab.pose_trajectory{ path = path, from = m.R, to = osclab.exp_map{ 0, 0, 0.6 } * m.R, duration = 1 } }
+  )") == "");
+  std::string docsPicture = f.eval(R"(track:plot_3d{ snapshots = 5,
+      title = "UR5e: operational-space control along a pose trajectory", file = "plot_3d_ur5e.png" })");
+  Pixels pic = decodePngPixels(slurp(docsPicture));
+  CHECK(pic.width == 1200);
+  fs::create_directories(OSCLAB_SCREENSHOT_DIR);
+  fs::copy_file(docsPicture, fs::path(OSCLAB_SCREENSHOT_DIR) / "plot_3d_ur5e.png", fs::copy_options::overwrite_existing);
 
   std::string oe = f.eval(R"(osc:plot_orientation_error{ title = "UR5e orientation error", file = "oe.svg" })");
   text = slurp(oe);
