@@ -73,6 +73,73 @@ std::string targetData(const std::vector<Vec3>& targets) {
   return os.str();
 }
 
+/// Whether an arm leaves the x-y plane: a 3-D path and some joint off z = 0.
+bool spatialMotion(const ArmSnapshots& frames, const Channel& path) {
+  if (path.width < 3) return false;
+  for (const auto& joints : frames.joints)
+    for (const Vec3& p : joints)
+      if (std::abs(p.z()) > 1e-9) return true;
+  return false;
+}
+
+/// The animation of a spatial arm: each frame an isometric view (as in plot3D) in a cube with
+/// equal axes around everything drawn.
+PlotResult animateArm3D(const AnimationSpec& spec, const Channel& path, detail::Job job,
+                        const GnuplotSettings& settings, const Output& output) {
+  auto xyz = [](const Vec3& p) { return cat(number(p.x()), ' ', number(p.y()), ' ', number(p.z()), '\n'); };
+  Vec3 lo = Vec3::Constant(std::numeric_limits<double>::infinity()), hi = -lo;
+  auto add = [&](const Vec3& p) {
+    if (!p.allFinite()) return;
+    lo = lo.cwiseMin(p);
+    hi = hi.cwiseMax(p);
+  };
+  job.dataFiles.clear();
+  std::ostringstream trail, arm, targets;
+  for (int k = 0; k < rowsOf(path); ++k) {
+    const double* d = path.data.data() + static_cast<size_t>(k) * path.width;
+    trail << xyz(Vec3(d[0], d[1], d[2]));
+    add(Vec3(d[0], d[1], d[2]));
+  }
+  for (const auto& joints : spec.frames.joints) {
+    for (const Vec3& p : joints) {
+      arm << xyz(p);
+      add(p);
+    }
+    arm << "\n\n";
+  }
+  for (const Vec3& p : spec.targets) {
+    targets << xyz(p);
+    add(p);
+  }
+  job.dataFiles = {trail.str(), arm.str()};
+  if (!spec.targets.empty()) job.dataFiles.push_back(targets.str());
+  job.defaultHeight = job.defaultWidth;
+  const Vec3 c = (lo + hi) / 2;
+  const double half = 0.5 * std::max((hi - lo).maxCoeff(), 0.2) * 1.06;
+  std::ostringstream body;
+  body << "set view 60, 135, 1.0\nset view equal xyz\nset xyplane at " << number(c.z() - half) << "\n";
+  const char* names[3] = {"x", "y", "z"};
+  for (int a = 0; a < 3; ++a)
+    body << "set " << names[a] << "range [" << number(c[a] - half) << ":" << number(c[a] + half) << "]\nset "
+         << names[a] << "label '" << names[a] << " [" << path.unit << "]'\n";
+  body << "set zlabel rotate parallel\nset grid xtics ytics ztics lc rgb '#d0d0d0'\nset border 4095 lc rgb '#a0a0a0'\n";
+  body << "set key below left Left reverse horizontal samplen 3\n";
+  body << lineType(1, hexColour(kPalette[0]), kDashes[0], 2) << lineType(2, 0x303030, kDashes[0], 3);
+  const std::string prefix = spec.title.empty() ? spec.run.label : spec.title;
+  for (size_t k = 0; k < spec.frames.rows.size(); ++k) {
+    const int row = spec.frames.rows[k];
+    double t = timeAt(spec.run, row);
+    body << "set title " << gnuplotQuote(cat(prefix, "   t = ", std::isfinite(t) ? seconds(t) : "?", " s")) << "\n";
+    body << "splot " << dataRef(0) << " every ::0::" << row << " using 1:2:3 with lines lt 1 title 'tip path', \\\n"
+         << "      " << dataRef(1) << " index " << k << " using 1:2:3 with linespoints lt 2 pt 7 ps 1.5 title 'arm'";
+    if (!spec.targets.empty())
+      body << ", \\\n      " << dataRef(2) << " using 1:2:3 with points pt 2 ps 2.5 lw 3 lc rgb '#C00000' title 'target'";
+    body << "\n";
+  }
+  job.body = body.str();
+  return detail::render(job, output, settings);
+}
+
 }  // namespace
 
 std::vector<int> snapshotRows(int rows, int count) {
@@ -409,6 +476,8 @@ PlotResult animateArm(const AnimationSpec& spec, const Output& output, const Gnu
   double t0 = timeAt(run, spec.frames.rows.front()), t1 = timeAt(run, spec.frames.rows.back());
   if (frames > 1 && std::isfinite(t0) && std::isfinite(t1) && t1 > t0)
     job.gifDelay = static_cast<int>(std::clamp(std::lround(100.0 * (t1 - t0) / (frames - 1)), 2L, 100L));
+
+  if (spatialMotion(spec.frames, path)) return animateArm3D(spec, path, job, settings, output);
 
   std::ostringstream body;
   body << "set grid lc rgb '#d0d0d0'\nset border lc rgb '#404040'\nset size ratio -1\n";

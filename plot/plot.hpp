@@ -127,7 +127,9 @@ struct XYSpec {
 
 /// An animated GIF of one run's arm: one frame per snapshot row (bounded by the caller, e.g.
 /// 100), the tip's trail up to that frame, the targets, and the time in the title. The frame
-/// delay follows the recorded time so the animation plays at about real speed.
+/// delay follows the recorded time so the animation plays at about real speed. An arm that
+/// leaves the x-y plane (a 3-component path and joints off z = 0) is drawn in the isometric
+/// view of plot3D, in a cube with equal axes, instead of the plane.
 struct AnimationSpec {
   Run run;
   ArmSnapshots frames;

@@ -5,6 +5,7 @@
 #include <catch2/catch.hpp>
 #include <cmath>
 #include <filesystem>
+#include <fstream>
 
 #include "engine/arm.hpp"
 #include "engine/model.hpp"
@@ -295,4 +296,49 @@ TEST_CASE("the orientation error of a run whose error is known", "[plot][3d]") {
   CHECK(readPng(slurp(many.path)).height == 60 + 4 * 260);  // angle and one panel per component
   CHECK_THROWS_WITH(plotOrientationError({{{"two-link", &planar}}, "e", ""}, Output::toFile((dir / "x.png").string())),
                     Contains("pose task"));
+}
+
+TEST_CASE("a spatial arm's animation is drawn in the isometric view, a planar arm's in its plane",
+          "[plot][gnuplot][3d]") {
+  std::string why;
+  const std::string gnuplot = findGnuplot({}, &why);
+  if (gnuplot.empty()) {
+    WARN("gnuplot not installed: animation test skipped");
+    return;
+  }
+  // A gnuplot that keeps a copy of the script it ran, to see which view it was asked for.
+  fs::path dir = freshDir3("3d_animation");
+  const fs::path script = dir / "last.gp", wrapper = dir / "gnuplot-wrapper";
+  std::ofstream(wrapper) << "#!/bin/sh\ncp \"$1\" '" << script.string() << "'\nexec '" << gnuplot << "' \"$@\"\n";
+  fs::permissions(wrapper, fs::perms::owner_all);
+  GnuplotSettings keep{wrapper.string(), 30};
+
+  Recording rec;
+  rec.addChannel("t", "s", 1);
+  rec.addChannel("x", "m", 3);
+  ArmSnapshots frames, flat;
+  for (int k = 0; k <= 10; ++k) {
+    double a = 0.1 * k;
+    Vec3 tip(0.5 * std::cos(a), 0.5 * std::sin(a), 0.4);
+    rec.channel("t").data.push_back(0.1 * k);
+    auto& x = rec.channel("x").data;
+    x.insert(x.end(), {tip.x(), tip.y(), tip.z()});
+    frames.rows.push_back(k);
+    frames.joints.push_back({Vec3::Zero(), Vec3(0, 0, 0.4), tip});
+    flat.rows.push_back(k);
+    flat.joints.push_back({Vec3::Zero(), Vec3(tip.x(), tip.y(), 0)});
+  }
+  AnimationSpec spec{{"spatial", &rec}, frames, {Vec3(0.5, 0, 0.4)}, "x", ""};
+  PlotResult gif = animateArm(spec, Output::toFile((dir / "arm3d.gif").string()), keep);
+  REQUIRE(gif.written());
+  CHECK(gifFrames(slurp(gif.path)) == 11);
+  std::string text = slurp(script);
+  CHECK_THAT(text, Contains("set view equal xyz"));
+  CHECK_THAT(text, Contains("splot"));
+  // All joints at z = 0: the plane picture, as before.
+  spec.frames = flat;
+  REQUIRE(animateArm(spec, Output::toFile((dir / "arm2d.gif").string()), keep).written());
+  text = slurp(script);
+  CHECK_THAT(text, !Contains("splot"));
+  CHECK_THAT(text, Contains("set size ratio -1"));
 }
