@@ -490,6 +490,7 @@ function Result:summary() end
 ---@field targets? (osclab.VecLike|osclab.FramePlace)[]
 ---@field frames? (osclab.VecLike|osclab.FramePlace)[]  poses drawn as triads only
 ---@field desired_frames? boolean  triads of a pose x_d at the snapshots (true)
+---@field tool_frames? "last"|"all"|false  the end effector's own frame, pale ("last")
 ---@field triad_length? number     [m] (6% of the picture's largest extent)
 ---@field path? string            ("x")
 ---@field desired? string|false   ("x_d")

@@ -230,7 +230,7 @@ std::vector<plot::Run> runsOf(const std::vector<LuaResult*>& results) {
 
 /// The arm's joint positions at recorded rows: the run's plant as a Model, set to the recorded q;
 /// the ground origin first.
-plot::ArmSnapshots armAt(const LuaResult& r, const std::vector<int>& rows) {
+plot::ArmSnapshots armAt(const LuaResult& r, const std::vector<int>& rows, std::vector<plot::Frame>* toolFrames = nullptr) {
   plot::ArmSnapshots s;
   if (!std::holds_alternative<ArmDescription>(r.plant)) return s;  // nothing to draw
   const Recording& rec = r.result.recording;
@@ -248,6 +248,7 @@ plot::ArmSnapshots armAt(const LuaResult& r, const std::vector<int>& rows) {
     // The base is the ground origin; a first joint above it (the Panda's at 0.333 m) stands on
     // the base's column, drawn as the first link.
     if (s.joints.back().front().norm() > 1e-9) s.joints.back().insert(s.joints.back().begin(), Vec3::Zero());
+    if (toolFrames) toolFrames->push_back({model.endEffectorPosition(), model.endEffectorOrientation()});
   }
   return s;
 }
@@ -462,18 +463,36 @@ int picture3D(lua_State* L, const Options& o, const std::vector<LuaResult*>& res
   spec.title = o.string("title", "");
   if (o.has("desired_frames")) spec.desiredFrames = o.boolean("desired_frames", true);
   if (o.has("triad_length")) spec.triadLength = o.positive("triad_length", 0.1);
+  // The end effector's frame: at the last snapshot (default), at every one, or none; for arms
+  // whose task is a pose (a position task leaves the orientation free).
+  std::string tool = "last";
+  if (o.push("tool_frames") == LUA_TBOOLEAN) {
+    bool on = lua_toboolean(L, -1);
+    lua_pop(L, 1);
+    if (on) o.fail("tool_frames", "\"last\", \"all\" or false expected, got true");
+    tool = "none";
+  } else {
+    lua_pop(L, 1);
+    tool = o.choice("tool_frames", {"last", "all"}, "last");
+  }
   plot::Output out = fileOutput(L, o, "a file name ending in .png, .svg or .pdf");
   std::vector<plot::Run> runs = runsOf(results);
-  for (size_t i = 0; i < results.size(); ++i)
-    spec.runs.push_back({runs[i], armAt(*results[i], plot::snapshotRows(rowsOf(*results[i]), snapshots))});
+  for (size_t i = 0; i < results.size(); ++i) {
+    const auto* arm = std::get_if<ArmDescription>(&results[i]->plant);
+    std::vector<plot::Frame> tools;
+    spec.runs.push_back({runs[i], armAt(*results[i], plot::snapshotRows(rowsOf(*results[i]), snapshots), &tools)});
+    if (!arm || arm->task != TaskSpace::Pose || tools.empty() || tool == "none") continue;
+    if (tool == "last") tools.erase(tools.begin(), tools.end() - 1);
+    spec.toolFrames.insert(spec.toolFrames.end(), tools.begin(), tools.end());
+  }
   return pushOutcome(L, plot::plot3D(spec, out), false);
 }
 
 int plot3DCall(lua_State* L, int selfArg) {
   const int arg = selfArg + 1;
   PlotOptions p = splitOptions(L, arg, false);
-  std::vector<const char*> keys = {"snapshots", "target", "targets", "frames", "desired_frames", "triad_length",
-                                   "path", "desired", "title", "file", "size"};
+  std::vector<const char*> keys = {"snapshots", "target", "targets", "frames", "desired_frames", "tool_frames",
+                                   "triad_length", "path", "desired", "title", "file", "size"};
   if (!selfArg) keys.push_back("results");
   Options o(L, p.copyIdx, arg, keys);
   std::vector<LuaResult*> results = selfArg ? std::vector<LuaResult*>{&selfResult(L)} : resultList(L, o, "results");

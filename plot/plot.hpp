@@ -160,6 +160,9 @@ struct Plot3DSpec {
   /// When the desired channel is a pose (6 components: position, rotation vector v), also draw
   /// the desired frame R_d = exp([v]x) at each snapshot row (once for a set point).
   bool desiredFrames = true;
+  /// The end effector's own frames (e.g. at the last snapshot), drawn as triads in pale red,
+  /// green and blue beside the target frames: the angle between the two is the orientation error.
+  std::vector<Frame> toolFrames;
   double triadLength = 0;        // metres; 0: 6% of the picture's largest extent
   std::string title;
 };

@@ -23,6 +23,8 @@ constexpr double kDegrees = 180.0 / kPi;
 // Triad axes: x red, y green, z blue (the convention of RViz, Drake and MuJoCo).
 constexpr unsigned kAxisColours[3] = {0xE00000, 0x00A000, 0x0040FF};
 constexpr unsigned kTargetColour = 0xC00000;
+constexpr double kToolFrameStrength = 0.45;  // the end effector's own triads: paler than the targets'
+
 
 const char* const kAxisNames[3] = {"x", "y", "z"};
 
@@ -75,7 +77,7 @@ struct Scene {
   };
   std::vector<RunPart> runs;
   std::vector<Vec3> targets;
-  std::vector<Frame> frames;
+  std::vector<Frame> frames, toolFrames;
   Box3 box;           // arm, paths, targets, frame origins
   double triad = 0;   // triad length (m)
 };
@@ -129,12 +131,16 @@ Scene gather(const Plot3DSpec& spec, const std::string& what) {
     }
     scene.runs.push_back(part);
   }
+  for (const Frame& f : spec.toolFrames)
+    if (f.p.allFinite() && f.R.allFinite()) scene.toolFrames.push_back(f);
   for (const Vec3& p : scene.targets) scene.box.add(p);
   for (const Frame& f : scene.frames) scene.box.add(f.p);
+  for (const Frame& f : scene.toolFrames) scene.box.add(f.p);
   const double size = std::max(scene.box.extent().maxCoeff(), 0.2);
   scene.triad = spec.triadLength > 0 ? spec.triadLength : 0.06 * size;
-  for (const Frame& f : scene.frames)
-    for (int a = 0; a < 3; ++a) scene.box.add(f.p + scene.triad * f.R.col(a));
+  for (const auto* list : {&scene.frames, &scene.toolFrames})
+    for (const Frame& f : *list)
+      for (int a = 0; a < 3; ++a) scene.box.add(f.p + scene.triad * f.R.col(a));
   return scene;
 }
 
@@ -166,6 +172,10 @@ std::vector<std::pair<std::string, std::string>> legendEntries(const Plot3DSpec&
   if (!scene.frames.empty())
     out.push_back({cat("with lines lw 3 lc rgb ", colourLiteral(kAxisColours[0])),
                    cat(scene.frames.size() == 1 ? "target frame" : "target frames", " (x, y, z axes: red, green, blue)")});
+  if (!scene.toolFrames.empty())
+    out.push_back({cat("with lines lw 3 lc rgb ", colourLiteral(faded(kAxisColours[0], kToolFrameStrength))),
+                   cat(scene.toolFrames.size() == 1 ? "end-effector frame" : "end-effector frames",
+                       " (pale red, green, blue)")});
   return out;
 }
 
@@ -308,16 +318,20 @@ PlotResult plot3D(const Plot3DSpec& spec, const Output& output, const GnuplotSet
     }
     tipPaths.push_back({addData(os.str()), Curve::Points, cat("with lines lw 2.5 lc rgb ", colourLiteral(r.colour))});
   }
-  if (!scene.frames.empty()) {
+  // Triads: the end effector's (pale) under the arm, whose last link they often lie along; the
+  // targets' over the arm.
+  auto triads = [&](const std::vector<Frame>& list, double strength) {
     std::ostringstream os;
-    for (const Frame& f : scene.frames)
+    for (const Frame& f : list)
       for (int a = 0; a < 3; ++a) {
         Vec3 d = scene.triad * f.R.col(a);
         os << number(f.p.x()) << ' ' << number(f.p.y()) << ' ' << number(f.p.z()) << ' ' << number(d.x())
-           << ' ' << number(d.y()) << ' ' << number(d.z()) << ' ' << kAxisColours[a] << '\n';
+           << ' ' << number(d.y()) << ' ' << number(d.z()) << ' ' << faded(kAxisColours[a], strength) << '\n';
       }
-    curves.push_back({addData(os.str()), Curve::Vectors, "with vectors nohead lw 2.5 lc rgb variable"});
-  }
+    return Curve{addData(os.str()), Curve::Vectors, "with vectors nohead lw 2.5 lc rgb variable"};
+  };
+  if (!scene.toolFrames.empty()) curves.insert(curves.begin(), triads(scene.toolFrames, kToolFrameStrength));
+  if (!scene.frames.empty()) curves.push_back(triads(scene.frames, 1.0));
   curves.insert(curves.end(), tipPaths.begin(), tipPaths.end());  // the paths over the triads along them
   if (!scene.targets.empty()) {
     std::ostringstream os;

@@ -63,5 +63,12 @@ inline bool isDark(Rgb c) {
 inline bool isRed(Rgb c) { return c.r > 170 && c.g < 100 && c.b < 100; }
 inline bool isGreen(Rgb c) { return c.g > 120 && c.r < 90 && c.b < 90; }
 inline bool isBlue(Rgb c) { return c.b > 170 && c.r < 90 && c.g < 130; }
+/// The pale axis colours of an end-effector triad (axis 0 x red, 1 y green, 2 z blue, mixed
+/// with white): the axis's own channel highest, the others well above zero.
+inline bool isPale(Rgb c, int axis) {
+  const int own = axis == 0 ? c.r : axis == 1 ? c.g : c.b;
+  const int a = axis == 0 ? c.g : c.r, b = axis == 2 ? c.g : c.b;
+  return own > 180 && a > 90 && b > 90 && a < 190 && b < 190 && own - std::max(a, b) > 40;
+}
 
 }  // namespace osclab::test

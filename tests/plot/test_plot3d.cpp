@@ -98,6 +98,7 @@ TEST_CASE("the 3-D picture draws the arm where the orthographic projections put 
 
   Plot3DSpec spec;
   spec.runs.push_back({{"osc", &rec}, ArmSnapshots{{rec.rows() - 1}, {joints}}});
+  spec.toolFrames.push_back({tip, R});  // the end effector's own frame, pale
   spec.triadLength = 0.12;
   spec.title = std::string(c.name) + " at '" + c.pose + "'";
   fs::path dir = freshDir3(std::string("3d_") + c.name);
@@ -177,6 +178,15 @@ TEST_CASE("the 3-D picture draws the arm where the orthographic projections put 
       INFO("axis " << a << " midpoint at " << mid.first << ", " << mid.second);
       CHECK(anyNear(img, mid.first, mid.second, 3, a == 0 ? isRed : a == 1 ? isGreen : isBlue));
     }
+    // The end effector's frame at the tip, in pale colours, where it is not seen end-on.
+    int paleAxes = 0;
+    for (int a = 0; a < 3; ++a) {
+      auto mid = m.pixelOf(tip + 0.06 * R.col(a));
+      auto origin = m.pixelOf(tip);
+      if (std::hypot(mid.first - origin.first, mid.second - origin.second) < 8) continue;
+      paleAxes += anyNear(img, mid.first, mid.second, 3, [a](Rgb c) { return isPale(c, a); });
+    }
+    CHECK(paleAxes >= 1);
   }
   // The isometric view (left of the panels) shows the arm too.
   int isoDark = 0;

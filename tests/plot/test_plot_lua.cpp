@@ -214,6 +214,9 @@ TEST_CASE("spatial arms from Lua: the 3-D picture, plot_xy drawing it too, and t
              Contains("option 'target': a point of 3 numbers or a pose of 6 (position, rotation vector) expected, got 4"));
   CHECK_THAT(f.run("osc:plot_3d{ frames = { { 1, 2, 3 } }, file = 'a.png' }"),
              Contains("option 'frames': item 1: a pose { x, y, z, rx, ry, rz } or { p = ..., R = ... } expected, got a point"));
+  CHECK_THAT(f.run("osc:plot_3d{ tool_frames = true, file = 'a.png' }"),
+             Contains("option 'tool_frames': \"last\", \"all\" or false expected, got true"));
+  CHECK_THAT(f.run("osc:plot_3d{ tool_frames = 'every', file = 'a.png' }"), Contains("expected one of: last, all"));
   CHECK_THAT(f.run("ct:plot_3d{ file = 'a.png' }"),
              Contains("has 2 component(s); the 3-D path needs at least 3 (x, y, z) (a planar arm's picture is the XY plot, plot_xy)"));
   CHECK_THAT(f.run("ct:plot_orientation_error{ file = 'oe.png' }"),
@@ -236,7 +239,12 @@ TEST_CASE("spatial arms from Lua: the 3-D picture, plot_xy drawing it too, and t
   std::string xy = f.eval(R"(osc:plot_xy{ snapshots = 4, file = "ur5e_xy.svg" })");
   std::string err, text = slurp(xy);
   CHECK(xmlRoot(text, &err) == "svg");
-  for (const char* s : {"isometric view", "top (x-y)", "front (x-z)", "side (y-z)", "target frame"}) CHECK_THAT(text, Contains(s));
+  for (const char* s : {"isometric view", "top (x-y)", "front (x-z)", "side (y-z)", "target frame", "end-effector frame ("})
+    CHECK_THAT(text, Contains(s));
+  text = slurp(f.eval(R"(osc:plot_3d{ snapshots = 3, tool_frames = "all", file = "tools.svg" })"));
+  CHECK_THAT(text, Contains("end-effector frames ("));
+  text = slurp(f.eval(R"(osc:plot_3d{ snapshots = 3, tool_frames = false, file = "no_tools.svg" })"));
+  CHECK_THAT(text, !Contains("end-effector frame"));
   // Overlays, and the 2-D arm's plot_xy is still the planar picture (800 wide, one panel).
   std::string both = f.eval(R"(osclab.plot_3d{ results = { osc, free }, snapshots = 3, size = { 1000, 800 }, file = "both.png" })");
   CHECK(readPng(slurp(both)).width == 1000);
