@@ -167,7 +167,7 @@ std::vector<std::pair<std::string, std::string>> legendEntries(const Plot3DSpec&
                      prefix + "desired path (" + r.desired->name + ")"});
   }
   if (!scene.targets.empty())
-    out.push_back({cat("with points pt 2 ps 2 lw 3 lc rgb ", colourLiteral(kTargetColour)),
+    out.push_back({cat("with points pt 2 ps 1.6 lw 2.5 lc rgb ", colourLiteral(kTargetColour)),
                    scene.targets.size() == 1 ? "target" : "targets"});
   if (!scene.frames.empty())
     out.push_back({cat("with lines lw 3 lc rgb ", colourLiteral(kAxisColours[0])),
@@ -337,7 +337,7 @@ PlotResult plot3D(const Plot3DSpec& spec, const Output& output, const GnuplotSet
     std::ostringstream os;
     for (const Vec3& p : scene.targets) os << number(p.x()) << ' ' << number(p.y()) << ' ' << number(p.z()) << '\n';
     curves.push_back({addData(os.str()), Curve::Points,
-                      cat("with points pt 2 ps 2 lw 3 lc rgb ", colourLiteral(kTargetColour))});
+                      cat("with points pt 2 ps 1.6 lw 2.5 lc rgb ", colourLiteral(kTargetColour))});
   }
 
   // The columns of a curve in a view: the coordinates `axes` (0-based) of the point.
@@ -467,8 +467,11 @@ PlotResult plotOrientationError(const OrientationErrorSpec& spec, const Output& 
   const int panels = manyRuns ? 4 : 2;
   job.defaultHeight = 60 + 260 * panels;
   job.defaultLines = 4 + 16 * panels;
-  size_t longest = 12;
-  for (const Run& r : spec.runs) longest = std::max(longest, r.label.size());
+  size_t longest = std::string("angle of the error").size();  // the legend's longest title
+  if (manyRuns) {
+    longest = 0;
+    for (const Run& r : spec.runs) longest = std::max(longest, r.label.size());
+  }
 
   std::ostringstream body;
   body << "set grid lc rgb '#d0d0d0'\nset border lc rgb '#404040'\n";
@@ -476,7 +479,7 @@ PlotResult plotOrientationError(const OrientationErrorSpec& spec, const Output& 
   body << "set multiplot layout " << panels << ",1";
   if (!spec.title.empty()) body << " title " << gnuplotQuote(spec.title);
   body << "\n";
-  const double legendChars = output.terminal ? longest + 12.0 : 0.8 * longest + 8.0;
+  const double legendChars = output.terminal ? longest + 12.0 : 0.8 * longest + 11.0;
   body << "set lmargin 12\nset rmargin " << std::lround(std::min(legendChars, 60.0)) << "\n";
   body << "set key outside right top vertical Left reverse samplen 3 spacing 1.1\n";
   auto runStyle = [&](size_t r) {
@@ -492,13 +495,13 @@ PlotResult plotOrientationError(const OrientationErrorSpec& spec, const Output& 
     return os.str();
   };
   // The angle: never negative, so the axis starts at 0.
-  body << label("angle |e_R| [deg]", false) << "set yrange [0:*]\n";
+  body << label("angle |e_R| [deg]", false) << "set yrange [0:*]\nset offsets 0, 0, graph 0.06, 0\n";
   std::vector<std::string> items;
   for (size_t r = 0; r < spec.runs.size(); ++r)
     items.push_back(cat(dataRef(static_cast<int>(r)), " using 1:2 with lines ", runStyle(r), " title ",
                         gnuplotQuote(manyRuns ? spec.runs[r].label : "angle of the error")));
   body << "plot " << join(items, ", \\\n     ") << "\n";
-  body << "set yrange [*:*]\n";
+  body << "set yrange [*:*]\nset offsets 0, 0, graph 0.06, graph 0.06\n";
   if (!manyRuns) {
     body << label(cat("rotation vector e_R [deg]"), true);
     items.clear();

@@ -150,10 +150,12 @@ TEST_CASE("the 3-D picture draws the arm where the orthographic projections put 
     }
     // And nowhere else: every dark pixel of the plot area is near the projected arm (links,
     // joint circles, the base's square), so a wrong projection (swapped or mirrored axes) fails.
+    // (Where the target's coloured lines cross, antialiasing mixes them to a dark grey: not looked at.)
+    const auto targetPixel = m.pixelOf(target);
     int dark = 0, stray = 0;
     for (int y = static_cast<int>(m.top) + 3; y < m.bottom - 3; ++y)
       for (int x = static_cast<int>(m.left) + 3; x < m.right - 3; ++x) {
-        if (!isDark(img.at(x, y))) continue;
+        if (!isDark(img.at(x, y)) || std::hypot(x - targetPixel.first, y - targetPixel.second) < 10) continue;
         ++dark;
         double nearest = 1e9;
         for (size_t k = 0; k + 1 < px.size(); ++k) nearest = std::min(nearest, segmentDistance(x, y, px[k], px[k + 1]));
