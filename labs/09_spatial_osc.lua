@@ -403,7 +403,9 @@ end
 -- ---- Parameters ------------------------------------------------------------------------------
 
 local GAINS = { kp = six(KP), kv = six(KV) }
-local AXES = { { 1, 0, 0 }, { 0, 0, 1 }, { 1, 2, -1 }, { -0.3, 0.1, 0.9 } }
+-- Two of them with a negative largest component: near pi the axis comes from a column of u u^T,
+-- which has that component's sign, so its sign must be set from vee(R - R^T).
+local AXES = { { 1, 0, 0 }, { 0, 0, 1 }, { 1, 2, -1 }, { -0.3, 0.1, 0.9 }, { 0.2, -1, 0.3 } }
 local PI = math.pi
 local ROTATIONS = {
   angles = { 0, 1e-12, 1e-9, 1e-6, 1e-3, 0.5, 1.0, 2.0, 3.0, PI - 1e-3, PI - 1e-6, PI - 1e-9, PI - 1e-12, PI },
@@ -585,6 +587,22 @@ return osclab.lab{
           { osclab.expect.at_most(w.travelled and w.travelled / w.geodesic, c.tolerance, "angle turned / the 0.3 rad") },
           { osclab.expect.at_most(w.final and w.final / w.geodesic, FINAL, "angle to the target at the end / at the start") })
       end },
+  },
+
+  -- Mutants of the reference's log map that compute the same (docs/authoring.md, "How strong are
+  -- the checks?"); lines are solutions/09_spatial_osc.lua's.
+  equivalent_mutants = {
+    { rule = "transpose", line = 25, reason = "trace(R^T) = trace(R)" },
+    { rule = "compare", line = 27, reason = "cos(theta) is never exactly -0.9 at a sampled rotation, and both branches are exact to rounding there" },
+    { rule = "sign", line = 27, reason = "the branch through the symmetric part is exact to rounding for every angle from 0.45 rad (cos = 0.9) to pi; the switch only has to come before the general formula loses digits, within about 1e-4 rad of pi" },
+    { rule = "constant", line = 27, mutant = "-0.99", reason = "at cos(theta) = -0.99 (theta = 3.0) sin(theta) = 0.14: the general formula is still exact to rounding" },
+    { rule = "compare", line = 28, reason = "|vee(R - R^T)| / 2 is never exactly 1e-8 at a sampled rotation; at 1e-8 both forms agree to rounding" },
+    { rule = "constant", line = 28, mutant = "1.1e-08", reason = "theta / sin(theta) = 1 to rounding below 1e-7 rad as well: both switch points give the same vector" },
+    { rule = "inverse", line = 31, reason = "R is a rotation: R^-1 = R^T to rounding" },
+    { rule = "constant", line = 33, mutant = "3.3", reason = "a for loop from 2 to 3.3 runs j = 2, 3, as to 3" },
+    { rule = "compare", line = 33, reason = "on a tie of the largest diagonal entries either column is a nonzero multiple of u (the sign is set next)" },
+    { rule = "compare", line = 36, reason = "u . vee(R - R^T) = 0 only at theta = pi exactly, where u and -u are the same rotation" },
+    { rule = "inverse", line = 42, reason = "R is a rotation: R^-1 = R^T to rounding" },
   },
 
   summary = function(o)

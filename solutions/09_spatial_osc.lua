@@ -18,14 +18,14 @@ end
 
 --- The rotation vector theta u of R (theta in [0, pi]): the inverse of exp_map.
 --- theta = atan2(|vee(R - R^T)| / 2, (trace R - 1) / 2); away from pi, theta u = theta / (2 sin theta)
---- vee(R - R^T) (the series 1 + theta^2 / 6 where sin theta is rounding); near pi that vanishes, and
---- u comes from the symmetric part (R + R^T) / 2 - cos(theta) I = (1 - cos theta) u u^T.
+--- vee(R - R^T), with theta / sin(theta) = 1 + theta^2 / 6 + ... = 1 to rounding below 1e-8 rad; near
+--- pi that vanishes, and u comes from the symmetric part (R + R^T) / 2 - cos(theta) I = (1 - cos theta) u u^T.
 function M.log_map(R)
   local w = vee_of_difference(R)
   local s, c = w:norm() / 2, (R:trace() - 1) / 2
   local theta = math.atan(s, c)
   if c > -0.9 then
-    local k = s > 1e-8 and theta / s or 1 + theta * theta / 6
+    local k = s > 1e-8 and theta / s or 1
     return 0.5 * k * w
   end
   local B = (R + R:transpose()) / 2 - c * mat.identity(3)
