@@ -287,18 +287,28 @@ PlotResult plotTimeSeries(const TimeSeriesSpec& spec, const Output& output,
   const double legendChars = output.terminal ? longestTitle + 12.0 : 0.8 * longestTitle + 8.0;
   body << "set lmargin 12\nset rmargin " << std::lround(std::min(legendChars, 60.0)) << "\n";
   body << "set key outside right top vertical Left reverse samplen 3 spacing 1.1\n";
+  // A panel's unit: its component's own where a channel has one per component (a pose's rows are
+  // m, m, m, rad, rad, rad), else the group's.
+  auto panelUnit = [&](const Panel& panel) {
+    for (int ci : panel.group->channels) {
+      const Channel& c = requireChannel(*runs[0], spec.channels[ci], what);
+      if (static_cast<int>(c.units.size()) >= panel.component) return c.units[panel.component - 1];
+    }
+    return panel.group->unit;
+  };
   for (int p = 0; p < n; ++p) {
     const Panel& panel = panels[p];
+    const std::string yUnit = panelUnit(panel);
     std::vector<std::string> names;
     for (int ci : panel.group->channels)
       if (widths[ci] >= panel.component) names.push_back(spec.channels[ci]);
     std::string compSuffix = panel.group->width > 1 ? cat("[", panel.component, "]") : "";
     std::string yName = join(names, ", ") + compSuffix;
     if (output.terminal)  // the dumb terminal cannot rotate text: the label goes above the axis
-      body << "set ylabel ''\nset label 1 " << gnuplotQuote(axisLabel(yName, panel.group->unit))
+      body << "set ylabel ''\nset label 1 " << gnuplotQuote(axisLabel(yName, yUnit))
            << " at graph 0, graph 1 left offset -2, 1\n";
     else
-      body << "set ylabel " << gnuplotQuote(axisLabel(yName, panel.group->unit)) << "\n";
+      body << "set ylabel " << gnuplotQuote(axisLabel(yName, yUnit)) << "\n";
     body << "set xlabel " << gnuplotQuote(p == n - 1 ? xLabel : "") << "\n";
     std::vector<std::string> curves;
     for (size_t r = 0; r < runs.size(); ++r)

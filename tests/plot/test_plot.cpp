@@ -282,6 +282,27 @@ TEST_CASE("the terminal plot returns gnuplot's text, title and legend included",
   CHECK(widest <= 90);
 }
 
+TEST_CASE("a pose channel's panels carry each row's unit: m for the position, rad for the orientation", "[plot][gnuplot]") {
+  if (!haveGnuplot()) {
+    WARN("gnuplot not installed: per-component unit test skipped");
+    return;
+  }
+  Recording r;
+  r.addChannel("t", "s", 1);
+  r.addChannel("e", "m", 6);
+  r.channel("e").units = {"m", "m", "m", "rad", "rad", "rad"};  // as simulate records a pose task's
+  for (int k = 0; k <= 10; ++k) {
+    r.channel("t").data.push_back(k / 10.0);
+    for (int i = 0; i < 6; ++i) r.channel("e").data.push_back(0.1 * i * std::exp(-k / 5.0));
+  }
+  TimeSeriesSpec spec{{{"pose", &r}}, {"e"}, {3, 4}, "t", "pose error"};
+  PlotResult res = plotTimeSeries(spec, Output::toTerminal(90, 40));
+  REQUIRE(res.written());
+  CHECK_THAT(res.text, Contains("e[3] [m]"));
+  CHECK_THAT(res.text, Contains("e[4] [rad]"));
+  CHECK_THAT(res.text, !Contains("e[4] [m]"));
+}
+
 TEST_CASE("a log value axis shows every decade of a condition number from 1 to 1e10", "[plot][gnuplot]") {
   if (!haveGnuplot()) {
     WARN("gnuplot not installed: log-axis test skipped");
