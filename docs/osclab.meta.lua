@@ -414,7 +414,7 @@ function Context:report(kind, detail) end
 
 ---@class osclab.Event
 ---@field t number
----@field kind string
+---@field kind string "singularity" (a controller met a singular J), "singularity_crossed" (det J of the plant changed sign between two samples; t where it is zero), "saturation", "ik_failed", or a ctx:report kind
 ---@field detail string
 
 ---What osclab.simulate returns. Recorded channels are fields too (res.t, res.q, ...).

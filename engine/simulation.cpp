@@ -325,6 +325,60 @@ const std::vector<std::string>& integratorNames() {
   return names;
 }
 
+/// Watches det J of a square task Jacobian (n = m) from sample to sample. det J is continuous
+/// in q, so a change of sign between two samples means the arm passed through a singular pose
+/// (det J = 0) in between, which a controller that only sees the samples may never notice (it
+/// sees a well-conditioned J on both sides). Each crossing is one event at the time where the
+/// straight line through the two values of det J is zero. |det J| at or below 1e-10 times the
+/// product of J's column norms (its largest possible value, Hadamard) counts as zero, with no
+/// sign: the same ratio below which the controllers treat J as singular.
+class SingularityCrossingWatch {
+ public:
+  void observe(double t, const Mat& J, const Vec& q, std::vector<Event>& events) {
+    if (J.rows() != J.cols() || J.rows() == 0) return;
+    const double det = J.determinant(), bound = J.colwise().norm().prod();
+    const int sign = std::abs(det) > kZeroRatio * bound ? (det > 0 ? 1 : -1) : 0;
+    if (sign == 0) return;  // judged from the next sample with a sign
+    if (sign_ != 0 && sign != sign_) {
+      ++crossings_;
+      if (crossings_ <= kMaxReported) events.push_back(crossing(t, det, q));
+      else if (crossings_ == kMaxReported + 1)
+        events.push_back(Event{t, "singularity_crossed",
+                               cat("more than ", kMaxReported, " crossings of a singular pose: the later ones are not listed")});
+    }
+    sign_ = sign;
+    tLast_ = t;
+    detLast_ = det;
+    qLast_ = q;
+  }
+
+ private:
+  static constexpr double kZeroRatio = 1e-10;
+  static constexpr int kMaxReported = 20;
+
+  /// The event for a crossing between the last sample with a sign and this one.
+  Event crossing(double t, double det, const Vec& q) const {
+    const double tZero = tLast_ + (t - tLast_) * detLast_ / (detLast_ - det);
+    // Joints whose sine changed sign went through 0 or pi: on the planar arms those are the
+    // elbow (det J = l1 l2 sin q2 on the two-link arm), on spatial arms the elbow or the wrist.
+    std::string joints;
+    for (int i = 0; i < q.size(); ++i)
+      if (std::sin(qLast_[i]) * std::sin(q[i]) <= 0 && q[i] != qLast_[i])
+        joints += cat(joints.empty() ? "" : ", ", "q", i + 1, " went through ",
+                      std::cos(q[i]) > 0 ? "0" : "pi");
+    return Event{tZero, "singularity_crossed",
+                 cat("the arm passed through a singular pose at t = ", num(tZero), " s (det J went from ",
+                     num(detLast_), " at t = ", num(tLast_), " s to ", num(det), " at t = ", num(t), " s",
+                     joints.empty() ? "" : "; " + joints,
+                     "): J has no inverse there, and the arm came out with its elbow (or wrist) bent the "
+                     "other way")};
+  }
+
+  int sign_ = 0, crossings_ = 0;
+  double tLast_ = 0, detLast_ = 0;
+  Vec qLast_;
+};
+
 /// The loop (one Simbody System and one integrator for the whole run):
 ///   for k = 0..N:  t_k = k / rate
 ///     measure (q, qd) (+ seeded Gaussian noise), set the controller's Model to it,
@@ -477,6 +531,8 @@ SimulationResult simulate(const SystemDescription& plant, Controller& controller
   std::vector<int> saturatedJoints(n, 0);
   double peak = 0, effort = 0;
   Vec lastError;
+  SingularityCrossingWatch crossings;
+  const bool squareTask = m == n && !plantIsSpring;
   controller.reset();
 
   auto taskError = [&](const Vec& xDesired) -> Vec {
@@ -595,9 +651,15 @@ SimulationResult simulate(const SystemDescription& plant, Controller& controller
         append(*cDesD, jointTraj ? desired.qd : desired.xd);
         append(*cE, lastError);
       }
-      const auto cond = detail::conditioning(detail::jacobian(*sys, s));
-      append(*cW, cond.manipulability);
-      append(*cCond, cond.condition);
+    }
+    if (options.record || squareTask) {
+      const Mat J = detail::jacobian(*sys, s);
+      if (squareTask) crossings.observe(t, J, q, events);
+      if (options.record) {
+        const auto cond = detail::conditioning(J);
+        append(*cW, cond.manipulability);
+        append(*cCond, cond.condition);
+      }
     }
     if (last) break;
 

@@ -55,6 +55,42 @@ double summaryNumber(const Json& s, const char* key) {
   return it == s.end() ? std::nan("") : jsonNumber(*it);
 }
 
+std::string withoutPrefix(const std::string& s, const std::string& prefix) {
+  return s.rfind(prefix, 0) == 0 ? s.substr(prefix.size()) : s;
+}
+
+// The singular poses a run met, as notes under the table: they explain an arm that did not
+// move or that flipped its elbow. The plant's "singularity_crossed" events (det J changed sign
+// between two samples) in one note, the first in full; the controller's "singularity" events
+// (it met a singular J) in another.
+void singularityNotes(const std::string& experiment, const Json& summary, std::vector<std::string>& notes) {
+  auto it = summary.find("events");
+  if (it == summary.end() || !it->is_array()) return;
+  std::vector<const Json*> crossed, met;
+  bool unlisted = false;  // the engine stops listing crossings after a number of them
+  for (const Json& e : *it) {
+    const std::string kind = e.value("kind", "");
+    const std::string detail = e.value("detail", "");
+    if (kind == "singularity_crossed" && detail.rfind("more than", 0) == 0) unlisted = true;
+    else if (kind == "singularity_crossed") crossed.push_back(&e);
+    else if (kind == "singularity") met.push_back(&e);
+  }
+  if (crossed.size() == 1) notes.push_back(experiment + ": " + crossed[0]->value("detail", ""));
+  if (crossed.size() > 1)
+    notes.push_back(experiment + ": the arm passed through a singular pose " +
+                    (unlisted ? "more than " + std::to_string(crossed.size()) + " times from t = " +
+                                    formatNumber(summaryNumber(*crossed.front(), "t")) +
+                                    " s on (result.events lists the first " + std::to_string(crossed.size()) + ")"
+                              : std::to_string(crossed.size()) + " times between t = " +
+                                    formatNumber(summaryNumber(*crossed.front(), "t")) + " s and t = " +
+                                    formatNumber(summaryNumber(*crossed.back(), "t")) + " s (result.events lists them)") +
+                    ". The first " + withoutPrefix(crossed[0]->value("detail", ""), "the arm passed through a singular pose "));
+  if (!met.empty())
+    notes.push_back(experiment + ": singular J at t = " + formatNumber(summaryNumber(*met[0], "t")) + " s: " +
+                    met[0]->value("detail", "") +
+                    (met.size() > 1 ? " (" + std::to_string(met.size()) + " such events, result.events)" : ""));
+}
+
 // A file a worker was writing when it died (writeFileAtomically's "<name>.tmp.<pid>") whose
 // process is gone: removed, so that no temporary file survives a run.
 void removeOrphanedTemporaries(const std::string& dir) {
@@ -214,6 +250,7 @@ int practiceRun(const Lab& lab, const PracticeOptions& options, std::ostream& ou
         row.push_back(formatNumber(summaryNumber(*s, k)));
       row.push_back(s->value("status", "-"));
       if (s->value("status", "") == "diverged") notes.push_back(ex.name + ": diverged: " + s->value("reason", ""));
+      singularityNotes(ex.name, *s, notes);
     } else {
       for (int k = 0; k < 4; ++k) row.push_back("-");
       row.push_back(r.ok ? "done" : "error");

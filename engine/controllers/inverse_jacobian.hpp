@@ -22,6 +22,8 @@ class InverseJacobian final : public Controller {
   Vec torque(const ControlContext& ctx) override;
 
  private:
+  std::string whatActsWhenSingular(const detail::RobustInverse& Jinv) const;
+
   InverseJacobianGains gains_;
   detail::SingularityMonitor monitor_;
 };

@@ -16,6 +16,18 @@ InverseJacobian::InverseJacobian(const InverseJacobianGains& gains) : gains_(gai
   detail::checkSingularityHandling("InverseJacobian", gains.singularity);
 }
 
+/// The rest of the singularity event's detail: with the plain inverse at a singular J the law
+/// is only tau = -D qd [+ g], so an arm started there at rest stays there.
+std::string InverseJacobian::whatActsWhenSingular(const detail::RobustInverse& Jinv) const {
+  if (!Jinv.inverse.isZero(0)) return "";
+  std::string rest;
+  if (gains_.jointDamping.size()) rest = "-D qd";
+  if (gains_.gravityCompensation) rest += rest.empty() ? "g(q)" : " + g(q)";
+  return cat(" (the arm is at a singular pose, e.g. q2 = 0 on the two-link arm), so tau = ",
+             rest.empty() ? "0" : rest, ": the arm does not move towards the target. Start it off the singular pose "
+             "(q2 = 0.1, say) or use singularity = { method = \"damped_least_squares\" }");
+}
+
 Vec InverseJacobian::torque(const ControlContext& ctx) {
   const Model& model = ctx.model;
   const int n = model.dof(), m = model.taskDim();
@@ -23,7 +35,7 @@ Vec InverseJacobian::torque(const ControlContext& ctx) {
   const Vec kv = detail::expandGain("InverseJacobian", "kv", gains_.kv, n, "the arm's dof");
   const detail::TaskTarget d = detail::taskTarget("InverseJacobian", ctx.desired, m);
   const detail::RobustInverse Jinv = detail::invertJacobian(model.jacobian(), gains_.singularity);
-  monitor_.update(ctx, "InverseJacobian", Jinv);
+  monitor_.update(ctx, "InverseJacobian", Jinv.singular, Jinv.detail + whatActsWhenSingular(Jinv));
   Vec tau = kp.cwiseProduct(Jinv.inverse * detail::taskError(model, d.x)) +
             kv.cwiseProduct(Jinv.inverse * (d.xd - model.taskVelocity()));
   if (gains_.jointDamping.size())

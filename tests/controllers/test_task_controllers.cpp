@@ -222,6 +222,11 @@ TEST_CASE("at the singularity the event is reported once and the torque stays fi
     CHECK(r.events.front().t == 0);
     CHECK_THAT(r.events.front().detail, Contains("singular"));
     CHECK(r.recording.matrix("tau_cmd").allFinite());
+    // docs/lua_api.md: the J^-1 terms are zero, tau = g(q) holds the arm where it is, whatever
+    // the target, and the event says so; it never bends, so no singular pose is crossed.
+    CHECK_THAT(r.events.front().detail, Contains("so tau = g(q): the arm does not move towards the target"));
+    CHECK(r.recording.matrix("q").cwiseAbs().maxCoeff() <= 1e-12);
+    CHECK(count(r.events, "singularity_crossed") == 0);
   }
   SECTION("Cartesian computed torque started at q = (0, 0)") {
     CartesianComputedTorqueGains g;
@@ -468,5 +473,108 @@ TEST_CASE("pose tasks on the spatial arm: Cartesian computed torque and the join
     INFO("final 6-D error " << r.metrics.finalError);
     CHECK(r.metrics.finalError <= 1e-6);
     CHECK(count(r.events, "ik_failed") == 0);
+  }
+}
+
+namespace {
+
+/// The times at which sin q2 changes sign in the recorded q channel, by linear interpolation of
+/// q2 between the two samples: a second reading of the crossings, from the joint angles alone
+/// (det J = l1 l2 sin q2 on the two-link arm, so these are its singular poses).
+std::vector<double> elbowCrossings(const SimulationResult& r) {
+  const Mat q = r.recording.matrix("q"), t = r.recording.matrix("t");
+  std::vector<double> out;
+  for (int k = 1; k < q.rows(); ++k) {
+    const double a = std::sin(q(k - 1, 1)), b = std::sin(q(k, 1));
+    if (a * b < 0) out.push_back(t(k - 1, 0) + (t(k, 0) - t(k - 1, 0)) * a / (a - b));
+  }
+  return out;
+}
+
+std::vector<const Event*> crossingEvents(const SimulationResult& r) {
+  std::vector<const Event*> out;
+  for (const Event& e : r.events)
+    if (e.kind == "singularity_crossed") out.push_back(&e);
+  return out;
+}
+
+}  // namespace
+
+TEST_CASE("a singular pose crossed between two samples is an event at the time q2 crosses 0", "[singularity][crossing][theory]") {
+  const ArmDescription arm = twoLinkArm();
+  const double h = 1e-3;  // the control period of run()
+  SECTION("computed torque along a joint quintic through q2 = 0: once, at T / 2") {
+    // q2_d goes from 0.6 to -0.6 with minimum-jerk timing, symmetric about T/2 (s(1/2) = 1/2),
+    // so q2_d = 0 at T/2; with the exact model and e(0) = 0 the arm follows q_d.
+    ComputedTorqueGains g;
+    g.kp = v1(400), g.kv = v1(40);
+    auto c = makeComputedTorque(g);
+    const double T = 1.0;
+    const SimulationResult r = run(arm, *c, arm, quintic(TrajectorySpace::Joint, v2(0.3, 0.6), v2(0.8, -0.6), T),
+                                   v2(0.3, 0.6), 1.5);
+    REQUIRE(r.status == RunStatus::Completed);
+    const auto events = crossingEvents(r);
+    REQUIRE(events.size() == 1);
+    CHECK_THAT(events[0]->t, WithinAbs(T / 2, h));
+    CHECK_THAT(events[0]->detail, Contains("singular pose") && Contains("q2 went through 0"));
+    REQUIRE(elbowCrossings(r).size() == 1);
+    CHECK_THAT(events[0]->t, WithinAbs(elbowCrossings(r)[0], h));
+  }
+  // Lab 04's line out of reach: from (1.2, 0.3) to (2.05, 0.3) in 1.5 s (quintic). The target
+  // leaves the reach l1 + l2 = 2 when x_d = sqrt(4 - 0.3^2), at the t* solved for here; an arm
+  // that follows the line straightens there and swings through q2 = 0 to the other elbow.
+  const double x1 = 1.2, x2 = 2.05, y = 0.3, T = 1.5;
+  const double sEdge = (std::sqrt(4 - y * y) - x1) / (x2 - x1);
+  double lo = 0, hi = 1;  // s(tau) = 10 tau^3 - 15 tau^4 + 6 tau^5 is increasing on [0, 1]
+  for (int i = 0; i < 60; ++i) {
+    const double tau = (lo + hi) / 2, s = tau * tau * tau * (10 - 15 * tau + 6 * tau * tau);
+    (s < sEdge ? lo : hi) = tau;
+  }
+  const double tEdge = lo * T;
+  const double c2 = (x1 * x1 + y * y - 2) / 2, q2 = std::acos(c2);
+  const Vec q0 = v2(std::atan2(y, x1) - std::atan2(std::sin(q2), 1 + c2), q2);
+  REQUIRE_THAT((tipAt(arm, q0) - v2(x1, y)).norm(), WithinAbs(0, 1e-12));
+  SECTION("Cartesian computed torque along the line out of reach: the first crossing when the target leaves reach") {
+    // With the exact model and e(0) = 0 the tip is on the line until t*, where q2 reaches 0 only
+    // with an unbounded q2 rate: the sampled law arrives there a little late (1.1 to 2 samples
+    // at 1 to 4 kHz and kp = 100 to 1600; 1.3 here). After that the run may diverge.
+    CartesianComputedTorqueGains g;
+    g.kp = v1(400), g.kv = v1(40);
+    auto c = makeCartesianComputedTorque(g);
+    const SimulationResult r = run(arm, *c, arm, straightLine(v2(x1, y), v2(x2, y), T), q0, 2.0);
+    const auto events = crossingEvents(r);
+    REQUIRE(!events.empty());
+    INFO("t* = " << tEdge << " s, first crossing " << events[0]->t << " s");
+    CHECK(events[0]->t >= tEdge);
+    CHECK(events[0]->t <= tEdge + 2 * h);
+    REQUIRE(!elbowCrossings(r).empty());
+    CHECK_THAT(events[0]->t, WithinAbs(elbowCrossings(r)[0], h));
+  }
+  SECTION("inverse Jacobian along the line out of reach: each crossing, once") {
+    InverseJacobianGains g;
+    g.kp = v1(400), g.kv = v1(40), g.jointDamping = v1(2);
+    auto c = makeInverseJacobian(g);
+    const SimulationResult r = run(arm, *c, arm, straightLine(v2(x1, y), v2(x2, y), T), q0, 2.5);
+    const auto events = crossingEvents(r);
+    const std::vector<double> reference = elbowCrossings(r);
+    INFO("t* = " << tEdge << " s; " << events.size() << " events, " << reference.size() << " crossings of q2; "
+                 << (r.status == RunStatus::Completed ? "completed" : r.reason));
+    REQUIRE(!events.empty());
+    REQUIRE(events.size() == std::min<std::size_t>(reference.size(), 20) + (reference.size() > 20));
+    for (std::size_t i = 0; i < std::min<std::size_t>(reference.size(), 20); ++i)
+      CHECK_THAT(events[i]->t, WithinAbs(reference[i], h));
+    // Not before the target leaves reach: the arm is bent while it can follow the line (this law
+    // lags it: 8 ms here).
+    CHECK(events[0]->t >= tEdge);
+  }
+  SECTION("a run that stays bent records none") {
+    InverseJacobianGains g;
+    g.kp = v1(400), g.kv = v1(40);
+    auto c = makeInverseJacobian(g);
+    const Vec q0 = v2(0.4, 1.4);
+    const SimulationResult r = run(arm, *c, arm, straightLine(tipAt(arm, q0), v2(1.3, 0.2), 1.0), q0, 1.5);
+    REQUIRE(r.status == RunStatus::Completed);
+    REQUIRE(r.recording.matrix("q").col(1).minCoeff() > 0.1);  // bent all along
+    CHECK(crossingEvents(r).empty());
   }
 }

@@ -162,3 +162,30 @@ TEST_CASE("a declared function the reference solution lacks is a lab error at lo
                         Contains("reference.lua does not define 'posture_controller'"));
   CHECK_NOTHROW(Lab::load(fixture("messages/lab.lua")));  // its reference defines both
 }
+
+TEST_CASE("the singular poses a run met are noted under the table and in report.html", "[messages][singularity]") {
+  auto lab = Lab::load(fixture("messages/singular.lua"));
+  TempDir out;
+  PracticeOptions o;
+  o.outputDirectory = out.path.string();
+  o.jobs = 2;
+  std::ostringstream os, err;
+  const int code = practiceRun(*lab, o, os, err);
+  const std::string text = os.str() + err.str();
+  INFO(text);
+  CHECK(code == 0);
+  // The line out of reach: the crossings, from the Lua result's events (the lab's check counts
+  // them there), summed up once with the first in full.
+  CHECK_THAT(text, Contains("PASS  1/1    the crossings are in result.events"));
+  const std::regex crossed("line: the arm passed through a singular pose [0-9]+ times between t = [0-9.]+ s and t = "
+                           "[0-9.]+ s \\(result.events lists them\\)\\. The first at t = [0-9.]+ s \\(det J went from "
+                           "[-0-9.e]+ at t = [0-9.]+ s to [-0-9.e]+ at t = [0-9.]+ s; q2 went through 0\\)");
+  CHECK(std::regex_search(text, crossed));
+  // Started at q2 = 0: why the arm did not move, and what to do.
+  CHECK_THAT(text, Contains("stuck: singular J at t = 0 s: InverseJacobian: J is singular") &&
+                       Contains("so tau = g(q): the arm does not move towards the target. Start it off the singular pose"));
+  CHECK_THAT(text, Contains("PASS  1/1    the arm at q2 = 0 stays"));
+  const std::string page = osclab::test::readText(out / "report.html");
+  CHECK_THAT(page, Contains("line: the arm passed through a singular pose") &&
+                       Contains("the arm does not move towards the target"));
+}
