@@ -52,6 +52,22 @@ local function closed_form_deviation(res, target, kp)
   return worst, at
 end
 
+--- The closed form of each axis, e_i(t) = e_i(0) (1 + w_i t) exp(-w_i t), at the run's samples:
+--- the dashed reference curve of the error plot.
+local function closed_form_curve(res, target, kp)
+  local t, x = res:channel("t"), res:channel("x")
+  local rows = {}
+  for k = 1, #t do
+    local row = {}
+    for i = 1, 2 do
+      local w = math.sqrt(kp[i])
+      row[i] = (target[i] - x[1][i]) * (1 + w * t[k]) * math.exp(-w * t[k])
+    end
+    rows[k] = row
+  end
+  return { t = t, y = mat(rows), label = "closed form" }
+end
+
 -- ---- Experiments -----------------------------------------------------------------------------
 
 --- Experiment 1: the student's Hx, Cx, Ex at sampled states.
@@ -113,7 +129,8 @@ local function set_point(student, p, run)
     if not p.compare then
       res:plot_xy{ title = res.label .. ": the tip's path", target = vec(p.target), file = run.name .. "_xy.png" }
     end
-    res:plot{ "e", title = "Task error x_d - x (each axis: e0 (1 + w t) exp(-w t))", file = run.name .. "_error.png" }
+    res:plot{ "e", title = "Task error x_d - x against its closed form e(0) (1 + wn t) exp(-wn t)", file = run.name .. "_error.png",
+              reference = closed_form_curve(res, p.target, p.kp) }
     res:plot{ "tau_cmd", title = "Commanded torques", file = run.name .. "_tau.png" }
     res:csv(run.name .. ".csv")
   end)

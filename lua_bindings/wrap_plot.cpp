@@ -168,6 +168,71 @@ std::vector<int> componentList(lua_State* L, const Options& o, const char* key) 
   return out;
 }
 
+/// `reference = { t = ..., y = ..., label = ... }` (or a list of them): a curve given by values.
+/// t is a vector of abscissae; y a vector (one component) or a matrix with one row per t and one
+/// column per component (the shape of a recorded channel such as res.e).
+std::vector<plot::ReferenceCurve> referenceCurves(lua_State* L, const Options& o) {
+  std::vector<plot::ReferenceCurve> out;
+  int t = o.push("reference");
+  if (t == LUA_TNIL) {
+    lua_pop(L, 1);
+    return out;
+  }
+  if (t != LUA_TTABLE) {
+    const std::string got = typeName(L, -1);
+    lua_pop(L, 1);
+    o.fail("reference", "a table { t = ..., y = ..., label = ... } or a list of them expected, got " + got);
+  }
+  const int list = lua_gettop(L);
+  lua_getfield(L, list, "t");
+  const bool single = !lua_isnil(L, -1);
+  lua_pop(L, 1);
+  const lua_Integer n = single ? 1 : static_cast<lua_Integer>(lua_rawlen(L, list));
+  if (n == 0) o.fail("reference", "a table { t = ..., y = ..., label = ... } or a list of them expected, got an empty table");
+  for (lua_Integer i = 1; i <= n; ++i) {
+    if (single) lua_pushvalue(L, list);
+    else lua_rawgeti(L, list, i);
+    const std::string where = single ? "option 'reference'" : cat("option 'reference' item ", i);
+    if (lua_type(L, -1) != LUA_TTABLE) throw ArgError(o.arg(), where + ": a table { t = ..., y = ..., label = ... } expected, got " + typeName(L, -1));
+    Options r(L, -1, o.arg(), {"t", "y", "label"}, where);
+    plot::ReferenceCurve curve;
+    curve.label = r.string("label", "reference");
+    const Vec tv = r.vector("t");
+    curve.t.assign(tv.data(), tv.data() + tv.size());
+    if (!r.has("y")) r.missing("y", "a vector, or a matrix with one row per t and one column per component");
+    r.push("y");
+    // A vector (or a plain list of numbers) is one component; a matrix, one column per component.
+    Mat y;
+    std::string error;
+    Vec column;
+    bool listOfNumbers = false;
+    if (lua_type(L, -1) == LUA_TTABLE) {
+      listOfNumbers = lua_rawgeti(L, -1, 1) == LUA_TNUMBER;
+      lua_pop(L, 1);
+    }
+    bool ok = false;
+    if (testVector(L, -1) || listOfNumbers) {
+      ok = toVector(L, -1, column, error);
+      y = column;
+    } else {
+      ok = toMatrix(L, -1, y, error);
+    }
+    lua_pop(L, 1);
+    if (!ok) r.fail("y", error);
+    if (y.rows() != tv.size())
+      r.fail("y", cat(y.rows(), " rows for ", tv.size(), " values of t (one row per t, one column per component)"));
+    if (!tv.allFinite() || !y.allFinite()) r.fail(tv.allFinite() ? "y" : "t", "values must be finite");
+    for (Eigen::Index c = 0; c < y.cols(); ++c) {
+      curve.y.emplace_back(static_cast<std::size_t>(y.rows()));
+      for (Eigen::Index k = 0; k < y.rows(); ++k) curve.y.back()[static_cast<std::size_t>(k)] = y(k, c);
+    }
+    out.push_back(std::move(curve));
+    lua_pop(L, 1);
+  }
+  lua_pop(L, 1);
+  return out;
+}
+
 /// `target` (one point: a vector or table of 2 or 3 numbers) and `targets` (a list of them).
 std::vector<Vec3> targetList(lua_State* L, const Options& o) {
   std::vector<Vec3> out;
@@ -282,7 +347,7 @@ int pushOutcome(lua_State* L, const plot::PlotResult& res, bool text) {
 int timeSeries(lua_State* L, int selfArg, bool terminal) {
   const int arg = selfArg + 1;
   PlotOptions p = splitOptions(L, arg, true);
-  std::vector<const char*> keys = {"channel", "channels", "components", "x", "title", "log_y"};
+  std::vector<const char*> keys = {"channel", "channels", "components", "x", "title", "log_y", "reference"};
   if (!selfArg) keys.push_back("results");
   if (terminal) {
     keys.insert(keys.end(), {"width", "height", "print"});
@@ -304,6 +369,7 @@ int timeSeries(lua_State* L, int selfArg, bool terminal) {
   spec.x = o.string("x", "t");
   spec.title = o.string("title", "");
   spec.logY = o.boolean("log_y", false);
+  spec.references = referenceCurves(L, o);
   std::vector<plot::Run> runs = runsOf(results);
   spec.runs = runs;
 

@@ -204,6 +204,17 @@ PlotResult plotTimeSeries(const TimeSeriesSpec& spec, const Output& output,
       throw PlotError(cat(what, ": component ", c, " asked for, but the widest channel has ",
                           maxWidth));
 
+  for (const ReferenceCurve& ref : spec.references) {
+    if (ref.y.empty() || ref.t.empty()) throw PlotError(cat(what, ": reference '", ref.label, "' has no values"));
+    if (static_cast<int>(ref.y.size()) > groups[0].width)
+      throw PlotError(cat(what, ": reference '", ref.label, "' has ", ref.y.size(), " components, but the panels of '",
+                          spec.channels[groups[0].channels[0]], "' have ", groups[0].width));
+    for (const auto& column : ref.y)
+      if (column.size() != ref.t.size())
+        throw PlotError(cat(what, ": reference '", ref.label, "' has ", ref.t.size(), " abscissae and ", column.size(),
+                            " values of a component"));
+  }
+
   detail::Job job;
   // One data file per run: x, then every component of every channel.
   std::vector<int> firstColumn(spec.channels.size());
@@ -220,6 +231,17 @@ PlotResult plotTimeSeries(const TimeSeriesSpec& spec, const Output& output,
       for (const Channel* c : cs)
         for (int i = 0; i < c->width; ++i)
           os << ' ' << (k < rowsOf(*c) ? number(c->data[k * c->width + i]) : "NaN");
+      os << '\n';
+    }
+    job.dataFiles.push_back(os.str());
+  }
+
+  // Then one per reference curve: t, then its components.
+  for (const ReferenceCurve& ref : spec.references) {
+    std::ostringstream os;
+    for (size_t k = 0; k < ref.t.size(); ++k) {
+      os << number(ref.t[k]);
+      for (const auto& column : ref.y) os << ' ' << number(column[k]);
       os << '\n';
     }
     job.dataFiles.push_back(os.str());
@@ -244,6 +266,8 @@ PlotResult plotTimeSeries(const TimeSeriesSpec& spec, const Output& output,
       const char* dash = manyRuns ? kDashes[ci % kDashCount] : (desired ? kDashes[1] : kDashes[0]);
       body << lineType(styleIndex(r, ci), hexColour(kPalette[colour]), dash, 2);
     }
+  const int referenceStyle = styleIndex(runs.size(), 0);
+  if (!spec.references.empty()) body << lineType(referenceStyle, 0x000000, kDashes[1], 1.5);
 
   struct Panel {
     const Group* group;
@@ -272,6 +296,8 @@ PlotResult plotTimeSeries(const TimeSeriesSpec& spec, const Output& output,
   for (size_t r = 0; r < runs.size(); ++r)
     for (size_t ci = 0; ci < spec.channels.size(); ++ci)
       longestTitle = std::max(longestTitle, legendTitle(r, static_cast<int>(ci), cat("[", maxWidth, "]")).size());
+  for (const ReferenceCurve& ref : spec.references)
+    longestTitle = std::max(longestTitle, ref.label.size() + cat("[", maxWidth, "]").size());
 
   const std::string xLabel = axisLabel(spec.x, requireChannel(*runs[0], spec.x, what).unit);
   if (n > 1) {
@@ -317,6 +343,13 @@ PlotResult plotTimeSeries(const TimeSeriesSpec& spec, const Output& output,
         std::string title = legendTitle(r, ci, compSuffix);
         curves.push_back(cat(dataRef(static_cast<int>(r)), " using 1:", firstColumn[ci] + panel.component - 1,
                              " with lines lt ", styleIndex(r, ci), " title ", gnuplotQuote(title)));
+      }
+    if (panel.group == &groups[0])
+      for (size_t j = 0; j < spec.references.size(); ++j) {
+        const ReferenceCurve& ref = spec.references[j];
+        if (static_cast<int>(ref.y.size()) < panel.component) continue;
+        curves.push_back(cat(dataRef(static_cast<int>(runs.size() + j)), " using 1:", panel.component + 1,
+                             " with lines lt ", referenceStyle, " title ", gnuplotQuote(ref.label + compSuffix)));
       }
     body << "plot " << join(curves, ", \\\n     ") << "\n";
   }

@@ -81,6 +81,15 @@ struct Run {
   const Recording* recording = nullptr;  // not owned; must outlive the render call
 };
 
+/// A curve given by its values rather than recorded by a run (a closed form to compare a run
+/// with), drawn black and dashed over the first channel's panels: y[c] is component c + 1 at
+/// the abscissae t, drawn in that component's panel.
+struct ReferenceCurve {
+  std::string label;
+  std::vector<double> t;
+  std::vector<std::vector<double>> y;  // one per component, each of t's size
+};
+
 /// Time series: channels against time (or another width-1 channel), for one or several runs.
 /// Panels: channels are grouped by unit (in order of first appearance) and each group gets one
 /// panel per component, so {"q", "q_d"} on a two-link arm gives panels q[1] and q[2], each
@@ -94,6 +103,7 @@ struct TimeSeriesSpec {
   std::string title;
   /// A logarithmic value axis (condition numbers, errors over decades); values <= 0 are left out.
   bool logY = false;
+  std::vector<ReferenceCurve> references;
 };
 
 /// The arm's joint positions at some recorded samples: joints[k] belongs to sample rows[k]

@@ -137,12 +137,54 @@ TEST_CASE("plots of simulated runs from Lua land in the output folder as valid f
   CHECK_THAT(f.eval(R"(ct:plot_terminal{ "e", print = false })"), Contains("e[2]"));
 }
 
+TEST_CASE("a reference curve from Lua is drawn over the run's channel in each component's panel", "[plot][lua][gnuplot]") {
+  if (!haveGnuplot()) {
+    WARN("gnuplot not installed: reference-curve test skipped");
+    return;
+  }
+  LuaFixture f("reference");
+  // Computed torque with kp = 100, kv = 20 is critically damped (wn = 10): each joint's error
+  // from rest is e(0) (1 + wn t) exp(-wn t), the curve lab 06 draws beside its run.
+  REQUIRE(f.run(R"(
+    local t, e = ct.t, ct.e
+    local rows = {}
+    for k = 1, #t do
+      local decay = (1 + 10 * t[k]) * math.exp(-10 * t[k])
+      rows[k] = { e[1][1] * decay, e[1][2] * decay }
+    end
+    closed = { t = t, y = mat(rows), label = "closed form" }
+  )") == "");
+  const std::string svg = f.eval(R"(ct:plot{ "e", reference = closed, file = "e_closed_form.svg" })");
+  std::string err, text = slurp(svg);
+  CHECK(xmlRoot(text, &err) == "svg");
+  INFO(err);
+  CHECK_THAT(text, Contains("closed form[1]") && Contains("closed form[2]"));  // one in each panel's legend
+  CHECK_THAT(text, Contains("e[1]") && Contains("e[2]"));
+  const std::string png = f.eval(R"(ct:plot{ "e", reference = { closed, { t = ct.t, y = 0 * ct.t, label = "zero" } },
+                                             file = "e_closed_form.png" })");
+  CHECK(readPng(slurp(png)).valid);
+  const std::string quick = f.eval(R"(ct:plot_terminal{ "e", components = 1, reference = closed, print = false })");
+  CHECK_THAT(quick, Contains("closed form[1]"));
+  CHECK_THAT(quick, !Contains("closed form[2]"));
+  // Errors: shapes, values, the panels it would not fit.
+  CHECK_THAT(f.run("ct:plot{ 'e', reference = { t = ct.t, y = mat{ { 1, 2 } } }, file = 'x.png' }"),
+             Contains("option 'reference': field 'y': 1 rows for " ) && Contains("values of t (one row per t"));
+  CHECK_THAT(f.run("ct:plot{ 'e', reference = { t = { 0, 1 }, y = { 0, 0/0 } }, file = 'x.png' }"),
+             Contains("option 'reference': field 'y': values must be finite"));
+  CHECK_THAT(f.run("ct:plot{ 'e', reference = { { t = { 0, 1 }, y = { 0, 1 } }, 3 }, file = 'x.png' }"),
+             Contains("option 'reference' item 2: a table { t = ..., y = ..., label = ... } expected, got number"));
+  CHECK_THAT(f.run("ct:plot{ 'e', reference = { t = { 0, 1 }, y = mat{ { 0, 0, 0 }, { 1, 1, 1 } } }, file = 'x.png' }"),
+             Contains("reference 'reference' has 3 components, but the panels of 'e' have 2"));
+  CHECK_THAT(f.run("ct:plot{ 'e', reference = { t = { 0, 1 }, z = { 0, 1 } }, file = 'x.png' }"),
+             Contains("option 'reference': unknown field 'z'"));
+}
+
 TEST_CASE("plot options from Lua are checked, with errors naming the option and the line", "[plot][lua]") {
   LuaFixture f("errors");
   // Errors that come before gnuplot is looked for: the same with or without it.
   CHECK_THAT(f.run("ct:plot{ 'q', file = 'q.png', colour = 'red' }"),
              StartsWith("test:1:") && Contains("unknown option 'colour'") &&
-                 Contains("valid options: channel, channels, components, x, title, log_y, file, size"));
+                 Contains("valid options: channel, channels, components, x, title, log_y, reference, file, size"));
   CHECK_THAT(f.run("osclab.plot_xy{ results = { ct }, snapshot = 3, file = 'xy.png' }"),
              Contains("unknown option 'snapshot'; did you mean 'snapshots'?"));
   CHECK_THAT(f.run("ct:plot{ 'q', file = 'q.bmp' }"),
