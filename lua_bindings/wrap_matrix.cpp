@@ -304,6 +304,15 @@ struct Operand {
   bool isVector = false;
 };
 
+/// The operator's symbol in messages ("add" -> "+").
+const char* symbolOf(const std::string& op) {
+  return op == "add" ? "+" : op == "subtract" ? "-" : op == "multiply" ? "*" : op == "divide" ? "/" : "==";
+}
+
+/// Operand idx (1: left, 2: right) of a binary metamethod. Lua does not tell a metamethod the
+/// operand's variable name (its own "local 'lambda'"), so a wrong one is described by its side
+/// and the whole expression's shapes: "attempt to add a nil value (the right operand of
+/// vector(2) + nil: a variable or field that is not set?)".
 Operand operand(lua_State* L, int idx, const char* op) {
   Operand o;
   if (lua_type(L, idx) == LUA_TNUMBER) {
@@ -311,8 +320,16 @@ Operand operand(lua_State* L, int idx, const char* op) {
   } else if ((o.m = testVector(L, idx))) {
     o.isVector = true;
   } else if (!(o.m = testMatrix(L, idx))) {
-    std::string hint = lua_type(L, idx) == LUA_TTABLE ? " (make it a vector with vec{...} or a matrix with mat{...})" : "";
-    throw LuaError(cat("attempt to ", op, " a ", typeName(L, idx), hint));
+    const int type = lua_type(L, idx);
+    const std::string what = type == LUA_TNIL ? "nil value" : typeName(L, idx);
+    std::string where;
+    if (std::strcmp(op, "negate") != 0) {
+      const std::string left = describeShape(L, 1), right = describeShape(L, 2);
+      where = cat(" (the ", idx == 1 ? "left" : "right", " operand of ", left, " ", symbolOf(op), " ", right,
+                  type == LUA_TNIL ? ": a variable or field that is not set?"
+                  : type == LUA_TTABLE ? ": make it a vector with vec{...} or a matrix with mat{...}" : "", ")");
+    }
+    throw LuaError(cat("attempt to ", op, " a ", what, where));
   }
   return o;
 }

@@ -134,7 +134,17 @@ TEST_CASE("size mismatches and bad indices are errors naming the sizes", "[lua][
   CHECK_THROWS_WITH(lua.run("return v * v"), StartsWith("snippet:1: cannot multiply vector(3) by vector(3): use v:dot(w)"));
   CHECK_THROWS_WITH(lua.run("return v / v"), Contains("only division by a number is defined"));
   CHECK_THROWS_WITH(lua.run("return v + {1, 2, 3}"),
-                    "snippet:1: attempt to add a table (make it a vector with vec{...} or a matrix with mat{...})");
+                    "snippet:1: attempt to add a table (the right operand of vector(3) + table: make it a vector "
+                    "with vec{...} or a matrix with mat{...})");
+  // A nil operand: Lua gives a metamethod no variable name, so the side and the shapes, at the
+  // student's line.
+  CHECK_THROWS_WITH(lua.run("local lambda\nreturn v * 2 +\n  lambda"),
+                    "snippet:2: attempt to add a nil value (the right operand of vector(3) + nil: a variable or "
+                    "field that is not set?)");
+  CHECK_THROWS_WITH(lua.run("local ctx = {}\nreturn ctx.Cx - m"),
+                    "snippet:2: attempt to subtract a nil value (the left operand of nil - matrix 2x2: a variable or "
+                    "field that is not set?)");
+  CHECK_THROWS_WITH(lua.run("return m * 'x'"), "snippet:1: attempt to multiply a string (the right operand of matrix 2x2 * string)");
   CHECK_THROWS_WITH(lua.run("return v[4]"), "snippet:1: vector index 4 out of range for vector(3) (valid: 1 to 3)");
   CHECK_THROWS_WITH(lua.run("return v[0]"), "snippet:1: vector index 0 out of range for vector(3) (valid: 1 to 3)");
   CHECK_THROWS_WITH(lua.run("return v[1.5]"), "snippet:1: vector index must be an integer, got 1.5");
