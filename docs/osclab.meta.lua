@@ -385,7 +385,7 @@ function Context:report(kind, detail) end
 ---@field plant osclab.Plant
 ---@field controller osclab.Controller|osclab.ControlFunction|osclab.ControllerTable
 ---@field model? osclab.Plant    the controller's model (default: the plant)
----@field trajectory? osclab.Trajectory
+---@field trajectory? osclab.Trajectory|osclab.LuaTrajectory|fun(t: number): osclab.VecLike, osclab.VecLike, osclab.VecLike
 ---@field q0? osclab.VecLike|string  a vector or a pose name
 ---@field qd0? osclab.VecLike
 ---@field duration? number       [s] (5)
@@ -466,8 +466,15 @@ function Result:summary() end
 ---@field components? integer|integer[]
 ---@field x? string               the abscissa channel ("t")
 ---@field title? string
+---@field log_y? boolean          a logarithmic value axis
+---@field reference? osclab.ReferenceCurve|osclab.ReferenceCurve[]  curves given by values, black and dashed
 ---@field file string             .png, .svg or .pdf; relative paths land in the output folder
 ---@field size? integer[]         { width, height } [px]
+
+---@class osclab.ReferenceCurve
+---@field t osclab.VecLike        abscissae
+---@field y osclab.VecLike|osclab.Mat  a vector, or one row per t and one column per component
+---@field label? string           ("reference")
 
 ---@class osclab.PlotXYOptions
 ---@field snapshots? integer      arm drawings over the run (10)
@@ -593,9 +600,19 @@ function osclab.set_point(opts) end
 ---@param opts {from: osclab.VecLike, to: osclab.VecLike, duration: number, start_time?: number, space?: "joint"|"task"}
 ---@return osclab.Trajectory
 function osclab.quintic(opts) end
----@param opts {from: osclab.VecLike, to: osclab.VecLike, duration: number, start_time?: number}
+---@param opts {from: osclab.VecLike, to: osclab.VecLike, duration: number, start_time?: number, timing?: "quintic"|"constant_speed"|"trapezoidal", blend?: number, acceleration?: number}
 ---@return osclab.Trajectory
 function osclab.straight_line(opts) end
+---A trajectory written in Lua: at(t) returns position, velocity, acceleration (dim entries each).
+---@param opts osclab.LuaTrajectory
+---@return osclab.Trajectory
+function osclab.trajectory(opts) end
+
+---@class osclab.LuaTrajectory
+---@field at fun(t: number): osclab.VecLike, osclab.VecLike, osclab.VecLike
+---@field dim integer
+---@field space? "joint"|"task"   ("joint")
+---@field duration? number        (0)
 ---@param opts {centre?: osclab.VecLike, center?: osclab.VecLike, radius: number, period: number, phase?: number}
 ---@return osclab.Trajectory
 function osclab.circle(opts) end
@@ -653,7 +670,7 @@ function osclab.inverse_jacobian(gains) end
 ---@return osclab.Controller
 function osclab.jacobian_transpose(gains) end
 ---F = Lambda F' + mu + p, tau = J^T F [+ N^T tau0] (section 5)
----@param gains {kp: osclab.Gain, kv: osclab.Gain, jdot?: "simbody"|"finite_difference"|"auto_diff", singularity?: osclab.SingularityOptions, posture?: osclab.VecLike, posture_kp?: osclab.Gain, posture_kv?: osclab.Gain, orientation_error?: "rotation_vector"|"quaternion"|"euler_zyx", directions?: osclab.VecLike}
+---@param gains {kp: osclab.Gain, kv: osclab.Gain, jdot?: "simbody"|"finite_difference"|"auto_diff", singularity?: osclab.SingularityOptions, posture?: osclab.VecLike|osclab.Trajectory|osclab.LuaTrajectory, posture_kp?: osclab.Gain, posture_kv?: osclab.Gain, orientation_error?: "rotation_vector"|"quaternion"|"euler_zyx", directions?: osclab.VecLike}
 ---@return osclab.Controller
 function osclab.cartesian_computed_torque(gains) end
 ---@return osclab.Controller

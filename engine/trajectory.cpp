@@ -61,6 +61,35 @@ Scaling minimumJerk(double t, double T) {
           60 * u * (1 - 3 * u + 2 * u2) / (T * T)};
 }
 
+/// s = tau: constant speed, the velocity jumps from and to zero at the ends.
+Scaling constantSpeed(double t, double T) {
+  if (t <= 0) return {0, 0, 0};
+  if (t >= T) return {1, 0, 0};
+  return {t / T, 1 / T, 0};
+}
+
+/// The trapezoidal velocity profile with blends of b T: peak rate V = 1 / (T (1 - b)),
+/// acceleration A = V / (b T); s = A t^2 / 2, then A (b T)^2 / 2 + V (t - b T), then
+/// 1 - A (T - t)^2 / 2.
+Scaling trapezoidal(double t, double T, double b) {
+  if (t <= 0) return {0, 0, 0};
+  if (t >= T) return {1, 0, 0};
+  const double V = 1 / (T * (1 - b)), A = V / (b * T), tb = b * T;
+  if (t < tb) return {A * t * t / 2, A * t, A};
+  if (t <= T - tb) return {A * tb * tb / 2 + V * (t - tb), V, 0};
+  const double r = T - t;
+  return {1 - A * r * r / 2, A * r, -A};
+}
+
+Scaling lineScaling(const LineTiming& timing, double t, double T) {
+  switch (timing.kind) {
+    case LineTiming::Kind::ConstantSpeed: return constantSpeed(t, T);
+    case LineTiming::Kind::Trapezoidal: return trapezoidal(t, T, timing.blend);
+    case LineTiming::Kind::Quintic: break;
+  }
+  return minimumJerk(t, T);
+}
+
 class SetPointTrajectory final : public Trajectory {
  public:
   SetPointTrajectory(TrajectorySpace space, Vec target) : space_(space), target_(std::move(target)) {}
@@ -82,13 +111,14 @@ class SetPointTrajectory final : public Trajectory {
 /// p = p0 + (p1 - p0) s(t - t0): before t0 it holds p0, after t0 + T it holds p1.
 class QuinticTrajectory final : public Trajectory {
  public:
-  QuinticTrajectory(TrajectorySpace space, Vec from, Vec to, double T, double t0, std::string kind)
+  QuinticTrajectory(TrajectorySpace space, Vec from, Vec to, double T, double t0, std::string kind,
+                    LineTiming timing = {})
       : space_(space), from_(std::move(from)), to_(std::move(to)), T_(T), t0_(t0),
-        kind_(std::move(kind)) {}
+        kind_(std::move(kind)), timing_(timing) {}
   int dim() const override { return static_cast<int>(from_.size()); }
   TrajectorySpace space() const override { return space_; }
   TrajectoryPoint at(double t) const override {
-    const Scaling sc = minimumJerk(t - t0_, T_);
+    const Scaling sc = lineScaling(timing_, t - t0_, T_);
     const Vec step = to_ - from_;
     return {from_ + step * sc.s, step * sc.sd, step * sc.sdd};
   }
@@ -104,6 +134,7 @@ class QuinticTrajectory final : public Trajectory {
   Vec from_, to_;
   double T_, t0_;
   std::string kind_;
+  LineTiming timing_;
 };
 
 /// p = c + r (cos(w t + phi) e1 + sin(w t + phi) e2), w = 2 pi / period: a task-space circle in
@@ -240,15 +271,32 @@ TrajectoryPtr quintic(TrajectorySpace space, const Vec& from, const Vec& to, dou
   return std::make_shared<QuinticTrajectory>(space, from, to, duration, startTime, "quintic");
 }
 
-TrajectoryPtr straightLine(const Vec& from, const Vec& to, double duration, double startTime) {
+double trapezoidalBlend(double length, double duration, double acceleration) {
+  requirePositive("straightLine", "duration", duration);
+  requirePositive("straightLine", "acceleration", acceleration);
+  const double least = 4 * length / (duration * duration);
+  if (acceleration < least)
+    throw std::invalid_argument(cat("straightLine: 'acceleration' ", acceleration, " is too small to cover ", length,
+                                    " in ", duration, " s: a trapezoidal profile needs at least 4 L / T^2 = ", least));
+  const double r = length / (acceleration * duration * duration);  // <= 1/4
+  return 2 * r / (1 + std::sqrt(1 - 4 * r));  // (1 - sqrt(1 - 4 r)) / 2 without cancellation
+}
+
+TrajectoryPtr straightLine(const Vec& from, const Vec& to, double duration, double startTime, LineTiming timing) {
   requireFinite("straightLine", "from", from);
   requireFinite("straightLine", "to", to);
   requireSameSize("straightLine", "from", from, "to", to);
   requirePositive("straightLine", "duration", duration);
   if (!std::isfinite(startTime))
     throw std::invalid_argument(cat("straightLine: 'startTime' must be finite, got ", startTime));
-  return std::make_shared<QuinticTrajectory>(TrajectorySpace::Task, from, to, duration, startTime,
-                                             "straight line");
+  std::string kind = "straight line";
+  if (timing.kind == LineTiming::Kind::ConstantSpeed) kind += " (constant speed)";
+  if (timing.kind == LineTiming::Kind::Trapezoidal) {
+    if (!(timing.blend > 0 && timing.blend <= 0.5))
+      throw std::invalid_argument(cat("straightLine: 'blend' must be in (0, 0.5], got ", timing.blend));
+    kind += cat(" (trapezoidal, blends of ", timing.blend, " T)");
+  }
+  return std::make_shared<QuinticTrajectory>(TrajectorySpace::Task, from, to, duration, startTime, kind, timing);
 }
 
 TrajectoryPtr circle(const Vec& centre, double radius, double period, double phase) {

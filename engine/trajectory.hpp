@@ -35,8 +35,23 @@ TrajectoryPtr setPoint(TrajectorySpace space, const Vec& target);
 /// Minimum-jerk point to point: p = p0 + (p1 - p0) s, s = 10 tau^3 - 15 tau^4 + 6 tau^5, tau = t/T.
 TrajectoryPtr quintic(TrajectorySpace space, const Vec& from, const Vec& to, double duration,
                       double startTime = 0.0);
-/// Cartesian straight line with quintic timing (same as quintic() in TrajectorySpace::Task).
-TrajectoryPtr straightLine(const Vec& from, const Vec& to, double duration, double startTime = 0.0);
+/// How a straight line's path parameter s (0 to 1 over the duration T) runs in time:
+/// Quintic: s = 10 tau^3 - 15 tau^4 + 6 tau^5 (zero velocity and acceleration at both ends);
+/// ConstantSpeed: s = tau (speed L / T throughout: it jumps at the ends);
+/// Trapezoidal: constant acceleration over the first blend * T, constant speed
+/// L / (T (1 - blend)), constant deceleration over the last blend * T (0 < blend <= 1/2).
+struct LineTiming {
+  enum class Kind { Quintic, ConstantSpeed, Trapezoidal } kind = Kind::Quintic;
+  double blend = 0.25;
+};
+/// The blend of a trapezoidal profile covering `length` in `duration` with the acceleration
+/// `acceleration` during the blends: the smaller root of b^2 - b + L / (a T^2) = 0. Throws when
+/// a < 4 L / T^2 (not enough to get there in time: the triangle's acceleration).
+double trapezoidalBlend(double length, double duration, double acceleration);
+/// Cartesian straight line, quintic timing by default (then the same as quintic() in
+/// TrajectorySpace::Task).
+TrajectoryPtr straightLine(const Vec& from, const Vec& to, double duration, double startTime = 0.0,
+                           LineTiming timing = {});
 /// Circle of `radius` about `centre` in the plane spanned by the first two task axes
 /// (for 3-D tasks, in the plane through centre spanned by u and v), period T, start angle phase.
 TrajectoryPtr circle(const Vec& centre, double radius, double period, double phase = 0.0);

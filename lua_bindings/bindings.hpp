@@ -26,6 +26,13 @@ const SystemDescription* testSystem(lua_State* L, int idx);
 void pushSystem(lua_State* L, const SystemDescription& d);
 
 TrajectoryPtr argTrajectory(lua_State* L, int idx);
+/// A trajectory written in Lua from the table { at, dim, space, duration } at idx (option errors
+/// as `where`'s, for argument `arg`), or from the function at idx (t -> position, velocity,
+/// acceleration) with the given dim and space.
+TrajectoryPtr tableTrajectory(lua_State* L, int idx, int arg, const std::string& where);
+TrajectoryPtr functionTrajectory(lua_State* L, int idx, int dim, TrajectorySpace space);
+/// A trajectory written in Lua calls its function on L from now on (the thread about to use it).
+void callTrajectoryFrom(lua_State* L, const Trajectory& t);
 
 /// A built-in controller userdata: the engine object and the gains it was built from (the
 /// normalised option table, kept as the userdata's user value 1).

@@ -57,6 +57,23 @@ class GainReader {
     return s;
   }
 
+  /// A Trajectory (or a trajectory written in Lua: a table { at = f, dim, ... }) given for `key`,
+  /// recorded as given; null when the option holds something else (read it as a gain then).
+  TrajectoryPtr trajectory(const char* key) {
+    TrajectoryPtr t;
+    const int type = o_.push(key);
+    if (testUserdata(L_, -1, kTrajectoryType)) t = argTrajectory(L_, lua_gettop(L_));
+    else if (type == LUA_TTABLE && lua_getfield(L_, -1, "at") != LUA_TNIL) {
+      lua_pop(L_, 1);
+      t = tableTrajectory(L_, -1, o_.arg(), cat("option '", key, "'"));
+    } else if (type == LUA_TTABLE) {
+      lua_pop(L_, 1);
+    }
+    if (t) lua_setfield(L_, out_, key);
+    else lua_pop(L_, 1);
+    return t;
+  }
+
   /// singularity = { method, max_damping, threshold, eigenvalue_floor }
   SingularityHandling singularity() {
     SingularityHandling s;
@@ -161,7 +178,8 @@ std::unique_ptr<Controller> buildCartesianComputedTorque(GainReader& r) {
            : jdot == "finite_difference" ? JdotSource::FiniteDifference
                                          : JdotSource::AutoDiff;
   g.singularity = r.singularity();
-  g.posture = r.gain("posture", false);
+  g.postureTrajectory = r.trajectory("posture");
+  if (!g.postureTrajectory) g.posture = r.gain("posture", false);
   g.posturekp = r.gain("posture_kp", false);
   g.posturekv = r.gain("posture_kv", false);
   g.orientation = orientationErrorFromName(

@@ -154,13 +154,29 @@ int simulateFn(lua_State* L) {
     }
   }
   lua_pop(L, 1);
-  if (o.push("trajectory") != LUA_TNIL) {
-    if (!testUserdata(L, -1, kTrajectoryType))
-      o.fail("trajectory", "Trajectory expected (osclab.set_point{...}, osclab.quintic{...}, ...), got " +
-                               typeName(L, -1));
-    opt.trajectory = argTrajectory(L, lua_gettop(L));
+  // A Trajectory, a table { at = function(t) ..., dim, space, duration }, or a function of t
+  // (its space and dim from the controller, below).
+  int trajectoryFunction = 0;
+  const int trajectoryType = o.push("trajectory");
+  if (trajectoryType == LUA_TFUNCTION) {
+    trajectoryFunction = lua_gettop(L);
+  } else {
+    bool luaTable = false;
+    if (trajectoryType == LUA_TTABLE) {
+      luaTable = lua_getfield(L, -1, "at") != LUA_TNIL;
+      lua_pop(L, 1);
+    }
+    if (luaTable) {
+      opt.trajectory = tableTrajectory(L, -1, 1, "option 'trajectory'");
+    } else if (trajectoryType != LUA_TNIL) {
+      if (!testUserdata(L, -1, kTrajectoryType))
+        o.fail("trajectory", "Trajectory expected (osclab.set_point{...}, osclab.quintic{...}, ...; or one written in "
+                             "Lua: a function(t) returning position, velocity, acceleration, or a table { at = "
+                             "function(t) ... end, dim = ... }), got " + typeName(L, -1));
+      opt.trajectory = argTrajectory(L, lua_gettop(L));
+    }
+    lua_pop(L, 1);
   }
-  lua_pop(L, 1);
   opt.record = o.boolean("record", true);
   opt.maxJointSpeed = o.positive("max_joint_speed", opt.maxJointSpeed);
   opt.maxJointAngle = o.positive("max_joint_angle", opt.maxJointAngle);
@@ -192,6 +208,18 @@ int simulateFn(lua_State* L) {
   if (dof(model) != n)
     o.fail("model", cat("the model '", name(model), "' has ", dof(model), " joints, the plant '", name(plant),
                         "' has ", n));
+  if (trajectoryFunction) {
+    // A bare function follows the space the built-in controller tracks in; a Lua controller
+    // could read either, so it must say.
+    const LuaBuiltinController* b = testBuiltinController(L, ctrlIdx);
+    if (!b)
+      o.fail("trajectory", "a function of t with a Lua controller: say which space it is in with "
+                           "osclab.trajectory{ at = f, dim = ..., space = \"joint\" or \"task\" }");
+    const bool joint = b->kind == "alpha_beta" || b->kind == "joint_pd" || b->kind == "computed_torque";
+    opt.trajectory = functionTrajectory(L, trajectoryFunction, joint ? n : taskDim(plant),
+                                        joint ? TrajectorySpace::Joint : TrajectorySpace::Task);
+  }
+  if (opt.trajectory) callTrajectoryFrom(L, *opt.trajectory);
   std::string label = o.string("label", controller->name());
 
   LuaResult r;

@@ -17,6 +17,113 @@ TrajectoryPtr argTrajectory(lua_State* L, int idx) {
 
 namespace {
 
+/// "file:line" where the function at idx is defined ("C function" for one written in C).
+std::string definedAt(lua_State* L, int idx) {
+  lua_Debug ar;
+  lua_pushvalue(L, idx);
+  lua_getinfo(L, ">S", &ar);
+  if (ar.linedefined < 0) return "a C function";
+  return cat(ar.short_src, ":", ar.linedefined);
+}
+
+/// A trajectory written in Lua: at(t) calls the function, which returns the position, velocity
+/// and acceleration at t (vectors, or tables of dim numbers). Called inside lua_pcall, so a Lua
+/// error never crosses the engine's C++ frames; a wrong return throws std::runtime_error naming
+/// the function's file:line and t.
+class LuaTrajectory final : public Trajectory {
+ public:
+  LuaTrajectory(lua_State* L, int fn, int dim, TrajectorySpace space, double duration)
+      : L_(L), dim_(dim), space_(space), duration_(duration), where_(definedAt(L, fn)) {
+    lua_pushvalue(L, fn);
+    ref_ = luaL_ref(L, LUA_REGISTRYINDEX);
+  }
+  ~LuaTrajectory() override { luaL_unref(L_, LUA_REGISTRYINDEX, ref_); }
+  int dim() const override { return dim_; }
+  TrajectorySpace space() const override { return space_; }
+  double duration() const override { return duration_; }
+  std::string describe() const override {
+    return cat(space_ == TrajectorySpace::Joint ? "joint" : "task", " trajectory written in Lua (", where_, ")");
+  }
+  /// The thread that calls at() next (the one running osclab.simulate or traj:at).
+  void callFrom(lua_State* L) const { L_ = L; }
+
+  TrajectoryPoint at(double t) const override {
+    lua_State* L = L_;
+    const int top = lua_gettop(L);
+    t_ = t;
+    lua_pushcfunction(L, callProtected);
+    lua_pushlightuserdata(L, const_cast<LuaTrajectory*>(this));
+    const int status = lua_pcall(L, 1, 0, 0);
+    if (status != LUA_OK) {
+      std::string msg = lua_type(L, -1) == LUA_TSTRING ? lua_tostring(L, -1) : "(error object is a " + typeName(L, -1) + ")";
+      lua_settop(L, top);
+      if (msg.rfind(prefix(), 0) == 0) throw std::runtime_error(msg);
+      throw std::runtime_error(cat(prefix(), " raised an error at t = ", t, " s: ", msg));
+    }
+    lua_settop(L, top);
+    return point_;
+  }
+
+ private:
+  std::string prefix() const { return cat("trajectory function (", where_, ")"); }
+
+  /// Runs inside lua_pcall: no C++ object with a destructor is alive where this raises.
+  static int callProtected(lua_State* L) {
+    auto* self = static_cast<LuaTrajectory*>(lua_touserdata(L, 1));
+    const int base = lua_gettop(L);
+    lua_rawgeti(L, LUA_REGISTRYINDEX, self->ref_);
+    lua_pushnumber(L, self->t_);
+    lua_call(L, 1, LUA_MULTRET);
+    if (!self->read(L, base)) {
+      lua_pushstring(L, self->error_.c_str());
+      return lua_error(L);
+    }
+    return 0;
+  }
+
+  /// Reads the function's returns above `base` into point_; false with error_ set if they are wrong.
+  bool read(lua_State* L, int base) const {
+    static const char* const kWhat[] = {"position", "velocity", "acceleration"};
+    const int count = lua_gettop(L) - base;
+    const std::string expected = cat("expected 3: position, velocity and acceleration, each a vector of ", dim_);
+    if (count != 3) {
+      error_ = cat(prefix(), " at t = ", t_, " s returned ", count, count == 1 ? " value" : " values", "; ", expected);
+      return false;
+    }
+    Vec* out[] = {&point_.position, &point_.velocity, &point_.acceleration};
+    for (int i = 0; i < 3; ++i) {
+      std::string error;
+      if (!toVector(L, base + 1 + i, *out[i], error)) {
+        error_ = cat(prefix(), " at t = ", t_, " s returned a ", kWhat[i], " that is not a vector (",
+                     lua_isnil(L, base + 1 + i) ? "nil" : error, "); ", expected);
+        return false;
+      }
+      if (out[i]->size() != dim_) {
+        error_ = cat(prefix(), " at t = ", t_, " s returned a ", kWhat[i], " of ", out[i]->size(), " entries; ",
+                     expected, " (the trajectory's dim)");
+        return false;
+      }
+      for (int k = 0; k < dim_; ++k)
+        if (!std::isfinite((*out[i])[k])) {
+          error_ = cat(prefix(), " at t = ", t_, " s returned a non-finite ", kWhat[i], " (entry ", k + 1, " = ",
+                       formatNumber((*out[i])[k]), ")");
+          return false;
+        }
+    }
+    return true;
+  }
+
+  mutable lua_State* L_;
+  int ref_ = LUA_NOREF, dim_;
+  TrajectorySpace space_;
+  double duration_;
+  std::string where_;
+  // Per-call data handed to callProtected.
+  mutable double t_ = 0;
+  mutable TrajectoryPoint point_;
+  mutable std::string error_;
+};
+
 int pushTrajectory(lua_State* L, TrajectoryPtr t) {
   newUserdata<TrajectoryPtr>(L, kTrajectoryType, 0, std::move(t));
   return 1;
@@ -51,10 +158,38 @@ int quinticFn(lua_State* L) {
                                    o.number("start_time", 0.0)));
 }
 
+/// straight_line{ from, to, duration, start_time, timing = "quintic" | "constant_speed" |
+/// "trapezoidal", blend (fraction of the duration spent accelerating, trapezoidal) or
+/// acceleration (during the blends, trapezoidal) }.
 int straightLineFn(lua_State* L) {
-  Options o(L, 1, 1, {"from", "to", "duration", "start_time"});
-  return pushTrajectory(L, straightLine(o.vector("from"), o.vector("to"), o.number("duration"),
-                                        o.number("start_time", 0.0)));
+  Options o(L, 1, 1, {"from", "to", "duration", "start_time", "timing", "blend", "acceleration"});
+  const Vec from = o.vector("from"), to = o.vector("to");
+  const double duration = o.number("duration");
+  LineTiming timing;
+  const std::string kind = o.choice("timing", {"quintic", "constant_speed", "trapezoidal"}, "quintic");
+  if (kind != "trapezoidal")
+    for (const char* key : {"blend", "acceleration"})
+      if (o.has(key)) o.fail(key, "only for timing = \"trapezoidal\", not \"" + kind + "\"");
+  if (kind == "constant_speed") timing.kind = LineTiming::Kind::ConstantSpeed;
+  if (kind == "trapezoidal") {
+    timing.kind = LineTiming::Kind::Trapezoidal;
+    if (o.has("blend") && o.has("acceleration")) o.fail("acceleration", "give 'blend' or 'acceleration', not both");
+    if (o.has("blend")) {
+      timing.blend = o.number("blend");
+      if (!(timing.blend > 0 && timing.blend <= 0.5))
+        o.fail("blend", "the fraction of the duration spent accelerating must be in (0, 0.5], got " +
+                            formatNumber(timing.blend));
+    }
+    if (o.has("acceleration") && from.size() == to.size() && duration > 0) {
+      const double a = o.positive("acceleration", 1);
+      try {
+        timing.blend = trapezoidalBlend((to - from).norm(), duration, a);
+      } catch (const std::invalid_argument& e) {
+        o.fail("acceleration", std::string(e.what()).substr(std::strlen("straightLine: 'acceleration' ")));
+      }
+    }
+  }
+  return pushTrajectory(L, straightLine(from, to, duration, o.number("start_time", 0.0), timing));
 }
 
 /// A 3x3 rotation matrix argument.
@@ -166,6 +301,7 @@ const Trajectory& selfTrajectory(lua_State* L) {
 /// traj:at(t) -> position, velocity, acceleration
 int trajectoryAt(lua_State* L) {
   const Trajectory& t = selfTrajectory(L);
+  callTrajectoryFrom(L, t);
   TrajectoryPoint p = t.at(checkFinite(L, 2, "t"));
   pushVector(L, p.position);
   pushVector(L, p.velocity);
@@ -194,7 +330,36 @@ int trajectoryTostring(lua_State* L) {
 
 int trajectoryNewindex(lua_State* L) { throw LuaError(typeName(L, 1) + " is immutable"); }
 
+/// osclab.trajectory{ at = function(t) return p, v, a end, dim = ..., space = "joint" | "task", duration = ... }
+int trajectoryFn(lua_State* L) { return pushTrajectory(L, tableTrajectory(L, 1, 1, "")); }
+
 }  // namespace
+
+TrajectoryPtr tableTrajectory(lua_State* L, int idx, int arg, const std::string& where) {
+  Options o(L, idx, arg, {"at", "dim", "space", "duration"}, where);
+  if (o.push("at") != LUA_TFUNCTION) {
+    const std::string got = typeName(L, -1);
+    lua_pop(L, 1);
+    o.fail("at", "function(t) returning position, velocity, acceleration expected, got " + got);
+  }
+  const int fn = lua_gettop(L);
+  if (!o.has("dim")) o.missing("dim", "the number of coordinates: joints for a joint trajectory, task coordinates for a task one");
+  const int dim = o.integer("dim", 0);
+  if (dim < 1 || dim > 1000) o.fail("dim", cat("must be from 1 to 1000, got ", dim));
+  const TrajectorySpace space = spaceOption(o, "joint");
+  const double duration = o.nonNegative("duration", 0.0);
+  TrajectoryPtr t = std::make_shared<LuaTrajectory>(L, fn, dim, space, duration);
+  lua_pop(L, 1);
+  return t;
+}
+
+TrajectoryPtr functionTrajectory(lua_State* L, int idx, int dim, TrajectorySpace space) {
+  return std::make_shared<LuaTrajectory>(L, lua_absindex(L, idx), dim, space, 0.0);
+}
+
+void callTrajectoryFrom(lua_State* L, const Trajectory& t) {
+  if (const auto* lt = dynamic_cast<const LuaTrajectory*>(&t)) lt->callFrom(L);
+}
 
 void registerTrajectories(lua_State* L) {
   newMetatable(L, kTrajectoryType);
@@ -210,7 +375,7 @@ void registerTrajectories(lua_State* L) {
   const luaL_Reg fns[] = {{"set_point", wrap<setPointFn>},       {"quintic", wrap<quinticFn>},
                           {"straight_line", wrap<straightLineFn>}, {"circle", wrap<circleFn>},
                           {"figure_eight", wrap<figureEightFn>},   {"via_points", wrap<viaPointsFn>},
-                          {"pose_trajectory", wrap<poseTrajectoryFn>},
+                          {"pose_trajectory", wrap<poseTrajectoryFn>}, {"trajectory", wrap<trajectoryFn>},
                           {"orientation_error", wrap<orientationErrorFn>}, {"log_map", wrap<logMapFn>},
                           {"exp_map", wrap<expMapFn>},             {"euler_zyx", wrap<eulerZyxFn>},
                           {"slerp", wrap<slerpFn>},

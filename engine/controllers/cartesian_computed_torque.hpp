@@ -14,6 +14,7 @@ namespace osclab {
 ///   mu    = Jbar^T C qd - Lambda Jdot qd,   p = Jbar^T E,   E = g - f (f: known friction)
 ///   F     = Lambda F* + mu + p,             tau = J^T F + N^T tau0,   N^T = I - J^T Jbar^T
 ///   tau0  = M (Kp0 (q_posture - q) - Kv0 qd) + C qd + E    (posture given)
+///         = M (qdd_p + Kp0 (q_p - q) + Kv0 (qd_p - qd)) + C qd + E    (a posture trajectory q_p(t))
 ///         =                                  C qd + E    (no posture)
 /// </pre>
 /// For square J: Lambda = Hx = J^-T M J^-1, mu = Cx = J^-T (C qd - M J^-1 Jdot qd), p = Ex = J^-T E

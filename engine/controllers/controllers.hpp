@@ -11,6 +11,7 @@
 
 #include "engine/controller.hpp"
 #include "engine/orientation.hpp"
+#include "engine/trajectory.hpp"
 
 namespace osclab {
 
@@ -80,6 +81,8 @@ struct CartesianComputedTorqueGains {
   JdotSource jdot = JdotSource::Simbody;
   SingularityHandling singularity;
   Vec posture;                         // q_posture (n); empty = no null-space control
+  /// Or a joint trajectory for the posture: tau0 = M (qdd_p + Kp0 (q_p - q) + Kv0 (qd_p - qd)) + C qd + E.
+  TrajectoryPtr postureTrajectory;
   Vec posturekp, posturekv;            // Kp0, Kv0
   OrientationError orientation = OrientationError::RotationVector;  // the angular rows of x_d - x (pose tasks)
   Vec directions;                      // the task rows controlled (1) and left to the null space (0); empty = all

@@ -119,7 +119,15 @@ CartesianComputedTorque::CartesianComputedTorque(const CartesianComputedTorqueGa
   detail::checkGain(c, "kp", gains.kp);
   detail::checkGain(c, "kv", gains.kv);
   detail::checkSingularityHandling(c, gains.singularity);
-  if (gains.posture.size()) {
+  if (gains.posture.size() && gains.postureTrajectory)
+    throw std::invalid_argument(cat(c, ": give 'posture' as a joint vector or as a trajectory, not both"));
+  if (gains.postureTrajectory && gains.postureTrajectory->space() != TrajectorySpace::Joint)
+    throw std::invalid_argument(cat(c, ": 'posture' must be a joint-space trajectory, got ",
+                                    gains.postureTrajectory->describe()));
+  if (gains.postureTrajectory) {
+    detail::checkGain(c, "posturekp", gains.posturekp);
+    detail::checkGain(c, "posturekv", gains.posturekv);
+  } else if (gains.posture.size()) {
     for (int i = 0; i < gains.posture.size(); ++i)
       if (!std::isfinite(gains.posture[i]))
         throw std::invalid_argument(cat(c, ": 'posture' must be finite, got ", gains.posture[i],
@@ -196,6 +204,14 @@ Vec CartesianComputedTorque::torque(const ControlContext& ctx) {
     const Vec kp0 = detail::expandGain("CartesianComputedTorque", "posturekp", gains_.posturekp, n, "the arm's dof");
     const Vec kv0 = detail::expandGain("CartesianComputedTorque", "posturekv", gains_.posturekv, n, "the arm's dof");
     tau0 += M * (kp0.cwiseProduct(gains_.posture - ctx.q) - kv0.cwiseProduct(ctx.qd));
+  } else if (gains_.postureTrajectory) {
+    const TrajectoryPoint p = gains_.postureTrajectory->at(ctx.t);
+    if (p.position.size() != n)
+      throw std::invalid_argument(cat("CartesianComputedTorque", ": the 'posture' trajectory has dimension ",
+                                      p.position.size(), ", expected ", n, " (the arm's dof)"));
+    const Vec kp0 = detail::expandGain("CartesianComputedTorque", "posturekp", gains_.posturekp, n, "the arm's dof");
+    const Vec kv0 = detail::expandGain("CartesianComputedTorque", "posturekv", gains_.posturekv, n, "the arm's dof");
+    tau0 += M * (p.acceleration + kp0.cwiseProduct(p.position - ctx.q) + kv0.cwiseProduct(p.velocity - ctx.qd));
   }
   return J.transpose() * F + NT * tau0;
 }

@@ -393,6 +393,46 @@ TEST_CASE("null-space posture motion on the redundant arm leaves the tip task un
   CHECK(r.finalQd.norm() <= 1e-3);  // the posture settles: no null-space gravity left
 }
 
+TEST_CASE("a posture trajectory changes the posture mid-run with the tip held", "[cartesian_ct][redundancy][posture]") {
+  // Two self-motion poses of the three-link arm with the tip at the same target; the posture
+  // goes from the first to the second along a joint quintic from t = 0.5 s to 2 s:
+  // tau0 = M (qdd_p + Kp0 (q_p - q) + Kv0 (qd_p - qd)) + C qd + g. Before 0.5 s the arm stays at
+  // qA, after the move it settles at qB (consistent with the task, so reachable), and the tip
+  // stays on the target throughout (the null space, up to the hold's O(T) leak).
+  const ArmDescription arm = threeLinkPlanarArm();
+  const Vec target = v2(1.2, 0.9);
+  JointSpaceIKGains ikg;
+  ikg.kp = v1(1), ikg.kv = v1(1);
+  JointSpaceIK ik(ikg);
+  Model model(arm);
+  bool reachedA = false, reachedB = false;
+  const Vec qA = ik.inverseKinematics(model, target, arm.poses.at("ready"), reachedA);
+  const Vec qB = ik.inverseKinematics(model, target, qA + Vec((Vec(3) << 0.5, -0.9, 0.6).finished()), reachedB);
+  REQUIRE(reachedA);
+  REQUIRE(reachedB);
+  REQUIRE((qB - qA).norm() > 0.5);
+  CartesianComputedTorqueGains g;
+  g.kp = v1(150), g.kv = v1(25);
+  g.postureTrajectory = quintic(TrajectorySpace::Joint, qA, qB, 1.5, 0.5);
+  g.posturekp = v1(25), g.posturekv = v1(10);
+  auto c = makeCartesianComputedTorque(g);
+  const SimulationResult r = run(arm, *c, arm, setPoint(TrajectorySpace::Task, target), qA, 4.0);
+  REQUIRE(r.status == RunStatus::Completed);
+  const osclab::test::TaskHold h = osclab::test::taskHold(r);
+  const Mat q = r.recording.matrix("q"), t = r.recording.matrix("t");
+  double before = 0;
+  for (int k = 0; k < q.rows() && t(k, 0) <= 0.5; ++k) before = std::max(before, (q.row(k).transpose() - qA).norm());
+  INFO("|qB - qA| = " << (qB - qA).norm() << "; before the move q strays " << before << " from qA; at the end "
+                      << (r.finalQ - qB).norm() << " from qB; tip off by at most " << h.worstError << " m");
+  CHECK(before <= 1e-6);
+  CHECK((r.finalQ - qB).norm() <= 1e-3);
+  CHECK(h.worstError <= 1e-4);
+  // The same gains with the posture as a fixed vector, qB from the start: one run cannot change it mid-run.
+  CartesianComputedTorqueGains both = g;
+  both.posture = qB;
+  CHECK_THROWS_WITH(makeCartesianComputedTorque(both), Contains("not both"));
+}
+
 TEST_CASE("Cartesian computed torque's singularity-robust variants leave the singular pose", "[cartesian_ct][singularity]") {
   const auto method = GENERATE(SingularityHandling::Method::DampedLeastSquares, SingularityHandling::Method::Truncation);
   const ArmDescription arm = twoLinkArm();

@@ -52,7 +52,8 @@ TEST_CASE("missing, mistyped and out-of-range options name the option", "[lua][e
                     Contains("(option 'controller': Controller or function(ctx) expected, got string)"));
   CHECK_THROWS_WITH(lua.run("osclab.simulate{ plant = arm, controller = ct, trajectory = {1, 2} }"),
                     Contains("(option 'trajectory': Trajectory expected (osclab.set_point{...}, osclab.quintic{...}, "
-                             "...), got table)"));
+                             "...; or one written in Lua: a function(t) returning position, velocity, acceleration, "
+                             "or a table { at = function(t) ... end, dim = ... }), got table)"));
   CHECK_THROWS_WITH(lua.run("osclab.simulate{ plant = arm, controller = ct, duration = '1' }"),
                     Contains("(option 'duration': number expected, got string)"));
   CHECK_THROWS_WITH(lua.run("osclab.simulate{ plant = arm, controller = ct, duration = -1 }"),

@@ -357,3 +357,103 @@ TEST_CASE("results: channels, metrics, summary and a CSV in the output folder", 
   }
   WARN("largest deviation of the sampled error from the ZOH recursion: " << worst);
 }
+
+TEST_CASE("a trajectory written in Lua is the built-in one to round-off in a closed-loop run", "[lua][simulate][trajectory]") {
+  LuaFixture lua;
+  lua.run(R"(
+    -- The minimum-jerk quintic, written out: p = p0 + (p1 - p0) s(t / T).
+    function quintic_in_lua(from, to, T)
+      from, to = vec(from), vec(to)
+      local step, zero = to - from, 0 * from
+      return function(t)
+        if t <= 0 then return from, zero, zero end
+        if t >= T then return to, zero, zero end
+        local u = t / T
+        return from + u^3 * (10 - 15 * u + 6 * u^2) * step, 30 * u^2 * (1 - 2 * u + u^2) / T * step,
+               60 * u * (1 - 3 * u + 2 * u^2) / T^2 * step
+      end
+    end
+    arm = osclab.two_link_arm()
+    ct = osclab.computed_torque{ kp = 100, kv = 20 }
+    local run = function(trajectory)
+      return osclab.simulate{ plant = arm, controller = ct, trajectory = trajectory, q0 = {0.1, 0.3}, duration = 1.2 }
+    end
+    builtin = run(osclab.quintic{ from = {0.1, 0.3}, to = {0.9, -0.4}, duration = 0.8 })
+    bare = run(quintic_in_lua({0.1, 0.3}, {0.9, -0.4}, 0.8))
+    tabled = run(osclab.trajectory{ at = quintic_in_lua({0.1, 0.3}, {0.9, -0.4}, 0.8), dim = 2, space = "joint",
+                                    duration = 0.8 })
+    -- A task-space one for the Cartesian controller, from the controller's space.
+    cct = osclab.cartesian_computed_torque{ kp = 150, kv = 25 }
+    local q0 = {0.3, 1.2}
+    local x0 = arm:model(q0).x
+    line = osclab.simulate{ plant = arm, controller = cct, q0 = q0, duration = 1.2,
+                            trajectory = osclab.straight_line{ from = x0, to = {1.2, 0.9}, duration = 0.8 } }
+    line_lua = osclab.simulate{ plant = arm, controller = cct, q0 = q0, duration = 1.2,
+                                trajectory = quintic_in_lua(x0, {1.2, 0.9}, 0.8) }
+  )");
+  // The polynomial evaluated in another order: round-off of 1e-16 per sample, carried through a
+  // stable closed loop.
+  for (const char* name : {"q", "qd", "q_d", "qd_d", "e", "tau"}) {
+    INFO(name);
+    CHECK_THAT(luaChannel(lua, "bare", name), WithinAbsMatrix(luaChannel(lua, "builtin", name), 1e-12));
+    CHECK_THAT(luaChannel(lua, "tabled", name), WithinAbsMatrix(luaChannel(lua, "builtin", name), 1e-12));
+  }
+  for (const char* name : {"q", "x", "x_d", "xd_d", "e"}) {
+    INFO(name);
+    CHECK_THAT(luaChannel(lua, "line_lua", name), WithinAbsMatrix(luaChannel(lua, "line", name), 1e-12));
+  }
+  CHECK_THAT(lua.string("tostring(osclab.trajectory{ at = quintic_in_lua({0}, {1}, 1), dim = 1 })"),
+             Contains("joint trajectory written in Lua (snippet:"));
+}
+
+TEST_CASE("a trajectory written in Lua that returns the wrong thing names its file:line and t", "[lua][simulate][trajectory]") {
+  LuaFixture lua;
+  lua.run("arm = osclab.two_link_arm(); ct = osclab.computed_torque{ kp = 100, kv = 20 }\n"
+          "function run(f) return osclab.simulate{ plant = arm, controller = ct, trajectory = f, duration = 0.1 } end\n");
+  // Each function is defined on line 1 of its snippet.
+  CHECK_THROWS_WITH(lua.run("run(function(t) return vec{ 0, 0 }, vec{ 0, 0 } end)"),
+                    Contains("trajectory function (snippet:1) at t = 0 s returned 2 values; expected 3: position, "
+                             "velocity and acceleration, each a vector of 2"));
+  CHECK_THROWS_WITH(lua.run("run(function(t) return vec{ 0, 0, 0 }, vec{ 0, 0 }, vec{ 0, 0 } end)"),
+                    Contains("trajectory function (snippet:1) at t = 0 s returned a position of 3 entries; expected 3: "
+                             "position, velocity and acceleration, each a vector of 2 (the trajectory's dim)"));
+  CHECK_THROWS_WITH(lua.run("run(function(t) return vec{ 0, 0 }, vec{ 0, t > 0.05 and 0/0 or 0 }, vec{ 0, 0 } end)"),
+                    Contains("trajectory function (snippet:1) at t = 0.051 s returned a non-finite velocity (entry 2 = "));
+  CHECK_THROWS_WITH(lua.run("run(function(t) return vec{ 0, 0 }, nil, vec{ 0, 0 } end)"),
+                    Contains("returned a velocity that is not a vector (nil)"));
+  CHECK_THROWS_WITH(lua.run("run(function(t) return vec{ 0, 0 }, vec{ 0, 0 }, t.x end)"),
+                    Contains("trajectory function (snippet:1) raised an error at t = 0 s: snippet:1: attempt to index a "
+                             "number value (local 't')"));
+  CHECK_THROWS_WITH(lua.run("osclab.simulate{ plant = arm, controller = function(ctx) return ctx.g end, duration = 0.1,\n"
+                            "                 trajectory = function(t) return vec{ 0, 0 }, vec{ 0, 0 }, vec{ 0, 0 } end }"),
+                    Contains("a function of t with a Lua controller: say which space it is in with osclab.trajectory{"));
+  CHECK_THROWS_WITH(lua.run("osclab.trajectory{ at = function(t) end }"), Contains("missing option 'dim'"));
+  CHECK_THROWS_WITH(lua.run("osclab.trajectory{ at = 3, dim = 2 }"),
+                    Contains("option 'at': function(t) returning position, velocity, acceleration expected, got number"));
+  // A table with the wrong dim against the plant: simulate's own check.
+  CHECK_THROWS_WITH(lua.run("run(osclab.trajectory{ at = function(t) return vec{0}, vec{0}, vec{0} end, dim = 1 })"),
+                    Contains("has dimension 1, the plant's joint space has 2"));
+}
+
+TEST_CASE("straight_line's timing options and their errors", "[lua][trajectory]") {
+  LuaFixture lua;
+  lua.run(R"(
+    c = osclab.straight_line{ from = {0, 0}, to = {0.6, 0.8}, duration = 2, timing = "constant_speed" }
+    tz = osclab.straight_line{ from = {0, 0}, to = {0.6, 0.8}, duration = 2, timing = "trapezoidal", blend = 0.25 }
+    ta = osclab.straight_line{ from = {0, 0}, to = {0.6, 0.8}, duration = 2, timing = "trapezoidal", acceleration = 2 }
+  )");
+  // |to - from| = 1, T = 2: constant speed 0.5; trapezoidal with b = 1/4: V = 1 / (2 * 0.75).
+  CHECK_THAT(lua.number("select(2, c:at(0.7)):norm()"), WithinAbs(0.5, 1e-15));
+  CHECK_THAT(lua.number("select(2, tz:at(1.0)):norm()"), WithinAbs(1 / 1.5, 1e-15));
+  CHECK_THAT(lua.number("select(3, ta:at(0.1)):norm()"), WithinAbs(2, 1e-12));
+  CHECK_THAT(lua.number("select(1, ta:at(2)):norm()"), WithinAbs(1, 1e-15));
+  CHECK_THROWS_WITH(lua.run("osclab.straight_line{ from = {0, 0}, to = {1, 0}, duration = 1, timing = 'trapezoid' }"),
+                    Contains("'trapezoid'") && Contains("trapezoidal"));
+  CHECK_THROWS_WITH(lua.run("osclab.straight_line{ from = {0, 0}, to = {1, 0}, duration = 1, blend = 0.2 }"),
+                    Contains("option 'blend': only for timing = \"trapezoidal\", not \"quintic\""));
+  CHECK_THROWS_WITH(lua.run("osclab.straight_line{ from = {0, 0}, to = {1, 0}, duration = 1, timing = 'trapezoidal', blend = 0.7 }"),
+                    Contains("option 'blend': the fraction of the duration spent accelerating must be in (0, 0.5], got 0.7"));
+  CHECK_THROWS_WITH(lua.run("osclab.straight_line{ from = {0, 0}, to = {1, 0}, duration = 1, timing = 'trapezoidal', acceleration = 3 }"),
+                    Contains("option 'acceleration': 3 is too small to cover 1 in 1 s: a trapezoidal profile needs at "
+                             "least 4 L / T^2 = 4"));
+}

@@ -27,6 +27,11 @@ std::vector<Named> allKinds() {
       {"set point", setPoint(TrajectorySpace::Joint, v2(0.3, -0.2))},
       {"quintic", quintic(TrajectorySpace::Joint, v2(0, 1), v2(1, -2), 2.0, 0.5)},
       {"straight line", straightLine(v3(1, 0, 0.2), v3(1.5, 0.5, 0.1), 1.5)},
+      // Away from their corners (t = 0 and 1.5; trapezoidal also 0.375 and 1.125).
+      {"straight line, constant speed",
+       straightLine(v3(1, 0, 0.2), v3(1.5, 0.5, 0.1), 1.5, 0, {LineTiming::Kind::ConstantSpeed})},
+      {"straight line, trapezoidal",
+       straightLine(v3(1, 0, 0.2), v3(1.5, 0.5, 0.1), 1.5, 0, {LineTiming::Kind::Trapezoidal, 0.25})},
       {"circle", circle(v2(1.0, 0.5), 0.3, 2.0, 0.4)},
       {"circle 3-D", circle(v3(1.0, 0.5, 0.7), 0.3, 2.0)},
       {"figure-eight", figureEight(v2(1.2, 0.0), 0.6, 0.4, 3.0)},
@@ -84,6 +89,55 @@ TEST_CASE("quintic: boundary conditions and the peaks of theory.md", "[trajector
   CHECK_THAT(peak, WithinRel(10 / std::sqrt(3.0) / (T * T), 1e-8));
   CHECK_THAT(peak * T * T, WithinAbs(5.77, 0.005));
   CHECK_THAT(q->describe(), Contains("quintic") && Contains("2 s"));
+}
+
+TEST_CASE("straight-line timings: constant speed and trapezoidal against their closed forms", "[trajectory][line]") {
+  // A line of length L = 0.5 along (0.6, 0.8) from (1, 0.2), T = 2 s.
+  const Vec from = v2(1, 0.2), u = v2(0.6, 0.8), to = from + 0.5 * u;
+  const double L = 0.5, T = 2;
+  SECTION("constant speed: x = from + (L / T) t u, speed L / T, no acceleration inside") {
+    const TrajectoryPtr line = straightLine(from, to, T, 0, {LineTiming::Kind::ConstantSpeed});
+    for (double t : {0.1, 0.5, 1.0, 1.7, 1.99}) {
+      const TrajectoryPoint p = line->at(t);
+      CHECK_THAT(Mat(p.position), WithinAbsMatrix(from + L / T * t * u, 1e-15));
+      CHECK_THAT(Mat(p.velocity), WithinAbsMatrix(L / T * u, 1e-15));
+      CHECK(p.acceleration.isZero(0));
+    }
+    CHECK_THAT(Mat(line->at(2.5).position), WithinAbsMatrix(to, 1e-15));
+    CHECK(line->at(2.5).velocity.isZero(0));
+    CHECK_THAT(line->describe(), Contains("constant speed"));
+  }
+  SECTION("trapezoidal with blends of b T: a, then the peak speed V = L / (T (1 - b)), then -a") {
+    for (double b : {0.1, 0.25, 0.5}) {
+      INFO("b = " << b);
+      const TrajectoryPtr line = straightLine(from, to, T, 0, {LineTiming::Kind::Trapezoidal, b});
+      const double V = L / (T * (1 - b)), a = V / (b * T), tb = b * T;
+      for (double t : {0.3 * tb, 0.9 * tb, T / 2, T - 0.5 * tb}) {
+        INFO("t = " << t);
+        const TrajectoryPoint p = line->at(t);
+        // Distance along the line: a t^2 / 2 in the first blend, then V (t - tb / 2), symmetric at the end.
+        const double d = t < tb ? a * t * t / 2 : t <= T - tb ? V * (t - tb / 2) : L - a * (T - t) * (T - t) / 2;
+        const double v = t < tb ? a * t : t <= T - tb ? V : a * (T - t);
+        const double acc = t < tb ? a : t <= T - tb ? 0 : -a;
+        CHECK_THAT(Mat(p.position), WithinAbsMatrix(from + d * u, 1e-14));
+        CHECK_THAT(Mat(p.velocity), WithinAbsMatrix(v * u, 1e-14));
+        CHECK_THAT(Mat(p.acceleration), WithinAbsMatrix(acc * u, 1e-13));
+      }
+      CHECK_THAT(Mat(line->at(T / 2).position), WithinAbsMatrix(from + L / 2 * u, 1e-15));  // symmetric
+    }
+  }
+  SECTION("trapezoidal from an acceleration: the blend that reaches the end in T at that acceleration") {
+    for (double a : {4 * L / (T * T), 1.0, 5.0}) {
+      INFO("a = " << a);
+      const double b = trapezoidalBlend(L, T, a);
+      const TrajectoryPtr line = straightLine(from, to, T, 0, {LineTiming::Kind::Trapezoidal, b});
+      CHECK_THAT(line->at(0.5 * b * T).acceleration.norm(), WithinRel(a, 1e-12));
+      CHECK_THAT(Mat(line->at(T).position), WithinAbsMatrix(to, 1e-15));
+      CHECK_THAT((line->at(T * (1 - b)).position - to).norm(), WithinRel(a * (b * T) * (b * T) / 2, 1e-9));
+    }
+    CHECK_THROWS_WITH(trapezoidalBlend(L, T, 0.4), Contains("too small to cover 0.5 in 2 s") &&
+                                                         Contains("needs at least 4 L / T^2 = 0.5"));
+  }
 }
 
 TEST_CASE("circle and figure-eight keep their geometry", "[trajectory]") {
