@@ -28,10 +28,23 @@ target_include_directories(osclab_command_line PUBLIC "${PROJECT_SOURCE_DIR}")
 target_link_libraries(osclab_command_line PRIVATE CLI11::CLI11 osclab_warnings)
 target_compile_definitions(osclab_command_line PRIVATE OSCLAB_VERSION="${PROJECT_VERSION}")
 
-add_executable(osclab_core main.cpp new_lab.cpp "${template_cpp}")
+add_executable(osclab_core main.cpp new_lab.cpp repl.cpp "${template_cpp}")
 set_target_properties(osclab_core PROPERTIES OUTPUT_NAME osclab-core)
 target_include_directories(osclab_core PRIVATE "${PROJECT_SOURCE_DIR}")
 target_link_libraries(osclab_core PRIVATE osclab_command_line osclab_grader osclab_warnings)
+# `osclab repl` edits lines with GNU readline when it is there (libreadline-dev), with history;
+# without it, plain lines (no editing).
+find_path(READLINE_INCLUDE_DIR readline/readline.h)
+find_library(READLINE_LIBRARY readline)
+option(OSCLAB_READLINE "Line editing and history in osclab repl with GNU readline" ON)
+if(OSCLAB_READLINE AND READLINE_INCLUDE_DIR AND READLINE_LIBRARY)
+  target_include_directories(osclab_core PRIVATE "${READLINE_INCLUDE_DIR}")
+  target_link_libraries(osclab_core PRIVATE "${READLINE_LIBRARY}")
+  target_compile_definitions(osclab_core PRIVATE OSCLAB_HAVE_READLINE)
+  message(STATUS "osclab: osclab repl with GNU readline (${READLINE_LIBRARY})")
+else()
+  message(STATUS "osclab: osclab repl without line editing (no libreadline-dev, or OSCLAB_READLINE=OFF)")
+endif()
 target_compile_definitions(osclab_core PRIVATE
   OSCLAB_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
   OSCLAB_INSTALLED_SOURCE_DIR="${OSCLAB_DATA_DIR}/src")

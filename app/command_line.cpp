@@ -3,6 +3,7 @@
 #include "app/command_line.hpp"
 
 #include <CLI/CLI.hpp>
+#include <unistd.h>
 #include <algorithm>
 #include <cstdlib>
 #include <cstring>
@@ -45,6 +46,11 @@ usage:
       How strong the lab's checks are: grades small mistakes made in the reference solution
       (or FILE), N at a time (default: one per core), hidden checks included, and reports
       which checks kill each and which survive; --min-score S exits 1 below S percent.
+  osclab repl [--out DIR]      (or osclab alone, at a terminal)
+      An interactive Lua prompt with the whole API loaded, as a scratch script has it: an
+      expression prints its value (arm:model{0.3, 1.2}.M, or = expr), a chunk that is not
+      complete continues on the next line, errors are printed and the prompt goes on; exit
+      or Ctrl-D leaves. Plots and CSVs go to DIR (default out/repl/).
   osclab --help | --version
 
 exit codes:
@@ -171,7 +177,7 @@ ParsedCommandLine parsePractice(const std::vector<std::string>& args) {
   if (fs::is_directory(c.lab, ec)) return answered(usageError("osclab", notALabScript(c.lab)));
   if (!fs::exists(c.lab, ec)) {
     std::string hint;
-    for (const char* cmdName : {"grade", "gradescope", "new-lab", "mutants"}) {
+    for (const char* cmdName : {"grade", "gradescope", "new-lab", "mutants", "repl"}) {
       const std::string cmd = cmdName;
       if (c.lab.size() + 1 >= cmd.size() && c.lab.size() <= cmd.size() + 1 && c.lab[0] == cmd[0] &&
           c.lab.find('.') == std::string::npos)
@@ -261,6 +267,14 @@ ParsedCommandLine parseNewLab(int argc, char** argv) {
   return {c, kDone};
 }
 
+ParsedCommandLine parseRepl(int argc, char** argv) {
+  CLI::App app{"An interactive Lua prompt with the whole osclab API loaded.", "osclab repl"};
+  ReplCommand c;
+  app.add_option("--out", c.out, "The folder plots and CSVs go to (default out/repl)");
+  if (auto code = parseSubcommand(app, argc, argv, "osclab repl")) return answered(*code);
+  return {c, kDone};
+}
+
 ParsedCommandLine parseMutants(int argc, char** argv) {
   CLI::App app{"Mutation analysis of a lab's checks: grade small mistakes made in its reference solution.",
                "osclab mutants"};
@@ -313,6 +327,7 @@ int usageError(const std::string& command, const std::string& message) {
 ParsedCommandLine parseCommandLine(int argc, char** argv) {
   std::vector<std::string> args(argv + 1, argv + argc);
   if (args.empty()) {
+    if (isatty(STDIN_FILENO)) return {ReplCommand{}, kDone};  // someone at a terminal: the prompt
     std::cerr << "osclab: expected a lab script or a command\n\n" << kHelp;
     return answered(kUsage);
   }
@@ -329,6 +344,7 @@ ParsedCommandLine parseCommandLine(int argc, char** argv) {
   if (first == "gradescope") return parseGradescope(argc - 1, argv + 1);
   if (first == "new-lab") return parseNewLab(argc - 1, argv + 1);
   if (first == "mutants") return parseMutants(argc - 1, argv + 1);
+  if (first == "repl") return parseRepl(argc - 1, argv + 1);
   for (const auto& a : args)
     if (a == "--help" || a == "-h") {
       std::cout << kHelp;

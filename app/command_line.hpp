@@ -59,7 +59,12 @@ struct MutantsCommand {
   bool noProgress = false;
 };
 
-using Command = std::variant<PracticeCommand, GradeCommand, GradescopeCommand, NewLabCommand, MutantsCommand>;
+/// `osclab repl [--out DIR]`, and `osclab` alone when stdin is a terminal
+struct ReplCommand {
+  std::string out = "out/repl";
+};
+
+using Command = std::variant<PracticeCommand, GradeCommand, GradescopeCommand, NewLabCommand, MutantsCommand, ReplCommand>;
 
 /// What the command line asks for. Without a command, parsing alone answered it (--help,
 /// --version, a usage error), has printed the answer to stdout or stderr, and `exitCode` is the

@@ -9,6 +9,7 @@
 //   osclab gradescope LAB.lua [-o autograder.zip]
 //   osclab new-lab NAME [--dir DIR] [--title TITLE]
 //   osclab mutants LAB.lua [--solution FILE] [--jobs N] [--json FILE] [--min-score S]
+//   osclab repl [--out DIR]
 //
 // Exit codes (command_line.hpp): 0 done (every check passed), 1 a check failed, 2 bad usage or
 // a script error, 3 a grader error (not graded because the lab or the grader failed), 130
@@ -30,6 +31,7 @@
 
 #include "app/command_line.hpp"
 #include "app/new_lab.hpp"
+#include "app/repl.hpp"
 #include "engine/recording.hpp"
 #include "grader/gradescope.hpp"
 #include "grader/grading.hpp"
@@ -139,6 +141,17 @@ int run(const PracticeCommand& c) {
   o.view = c.view;
   o.viewSpeed = c.viewSpeed;
   return practiceRun(*loaded, o, std::cout, std::cerr);
+}
+
+// ---- osclab repl ---------------------------------------------------------------------------------
+
+int run(const ReplCommand& c) {
+  ::signal(SIGINT, SIG_DFL);  // Ctrl-C leaves the prompt (there are no workers to stop)
+  ::signal(SIGTERM, SIG_DFL);
+  ReplOptions o;
+  o.outputDirectory = c.out;
+  o.interactive = isatty(STDIN_FILENO) != 0;
+  return runRepl(o, stdin, std::cerr);
 }
 
 // ---- osclab grade --------------------------------------------------------------------------------
