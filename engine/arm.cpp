@@ -428,7 +428,9 @@ ArmDescription ur5eArm() {
       {"ready", vec({0, -kPi / 2, kPi / 2, -kPi / 2, -kPi / 2, 0})},        // tool pointing down
       {"zero", vec({0, 0, 0, 0, 0, 0})},                                    // stretched along -x: elbow and wrist singular
       {"wrist_singular", vec({0, -kPi / 2, kPi / 2, -kPi / 2, 0, 0})},      // q5 = 0: axes 4 and 6 parallel
-      {"elbow_singular", vec({0, -kPi / 2, 0, -kPi / 2, -kPi / 2, 0})},     // q3 = 0: the arm stretched
+      // q3 = 0: the arm stretched, at 45 degrees (stretched straight up the wrist centre would be on
+      // the base axis too: the shoulder singularity as well, J of rank 4).
+      {"elbow_singular", vec({0, -kPi / 4, 0, -kPi / 4, -kPi / 2, 0})},
       {"shoulder_singular", vec({0, q2, q23 - q2, -q23, -kPi / 2, 0})},
   };
   arm.validate();

@@ -203,9 +203,9 @@ local function rotation_step(student, p, run)
   out.ratio = out.large / out.small
   out.x0 = x0
   skipped[#skipped + 1] = draw(run, function()
-    osclab.plot{ results = runs, channel = "e", components = { 4, 5, 6 },
-                 title = "Rotation-vector error log(R_d R^T): from rest, and spinning across its axis",
-                 file = run.name .. "_e.png" }
+    osclab.plot_orientation_error{ results = runs,
+                 title = "Orientation error log(R_d R^T): from rest, and spinning across its axis",
+                 file = run.name .. "_orientation.png" }
     r1:csv(run.name .. ".csv")
   end)
   out.plots_skipped = skipped[1]
@@ -244,7 +244,9 @@ local function tracking(student, p, run)
   skipped[#skipped + 1] = draw(run, function()
     res:plot{ "e", title = "Tracking a line with a slerp: pose error", file = run.name .. "_e.png" }
     res:plot{ "x", "x_d", title = "Pose (position, rotation vector) and its target", file = run.name .. "_x.png" }
-    res:plot_xy{ title = "The UR5e along the line (projected on x-y)", file = run.name .. "_xy.png" }
+    res:plot_3d{ snapshots = 6, title = "The UR5e along the line with a slerp (target frames as triads)",
+                 file = run.name .. "_3d.png" }
+    res:plot_orientation_error{ title = "Tracking a line with a slerp: orientation error", file = run.name .. "_orientation.png" }
     res:csv(run.name .. ".csv")
   end)
   return { plots_skipped = skipped[1], result = res, max_error = res.max_error, builtin_gap = gap,
@@ -309,10 +311,12 @@ local function euler(student, p, run)
     if case == "gimbal" then out.result = mine end
   end
   skipped[#skipped + 1] = draw(run, function()
-    osclab.plot{ results = plots.gimbal, channel = "e", components = { 4, 5, 6 },
-                 title = "Towards pitch pi/2 - 0.05: the rotation-vector error of each law", file = run.name .. "_gimbal_e.png" }
-    osclab.plot{ results = plots.wrap, channel = "e", components = { 4, 5, 6 },
-                 title = "Yaw across +-pi: the rotation-vector error of each law", file = run.name .. "_wrap_e.png" }
+    osclab.plot_orientation_error{ results = plots.gimbal,
+                 title = "Towards pitch pi/2 - 0.05: the orientation error of each law", file = run.name .. "_gimbal_orientation.png" }
+    osclab.plot_orientation_error{ results = plots.wrap,
+                 title = "Yaw across +-pi: the orientation error of each law", file = run.name .. "_wrap_orientation.png" }
+    osclab.plot_3d{ results = plots.wrap, snapshots = 4, title = "Yaw across +-pi: each law's flange path and frames",
+                    file = run.name .. "_wrap_3d.png" }
     plots.wrap[2]:csv(run.name .. "_wrap_euler.csv")
   end)
   out.plots_skipped = skipped[1]
@@ -383,6 +387,9 @@ local function singular_path(p, kind, run)
                    title = "Wrist singularity: position error of each method", file = run.name .. "_wrist_e.png" }
       osclab.plot{ results = { runs[1] }, channel = "condition", log_y = true,
                    title = "Wrist singularity: condition number of J along the line", file = run.name .. "_wrist_condition.png" }
+      osclab.plot_3d{ results = { runs[1], runs[4] }, snapshots = 5, desired_frames = false,
+                      title = "The line through the wrist singularity: plain inverse and condition clamp",
+                      file = run.name .. "_wrist_3d.png" }
     end
   end)
   return rows, runs[1], skipped
@@ -424,9 +431,8 @@ local SINGULAR = copy(GAINS, { paths = {
   -- A line across the wrist singularity (q5 = 0: axes 4 and 6 parallel) at the tool's orientation there.
   wrist = { pose = "wrist_singular", nudge = { 0, 0, 0, 0, 0.2, 0 }, through = { 0, 1, 0 }, distance = 0.1,
             move_time = 1.0, duration = 1.3 },
-  -- Onto the stretched arm (q3 = 0) from the elbow bent by 0.5 rad, and held there. (The arm's
-  -- elbow_singular pose, stretched straight up, has the wrist centre on the base axis too: J has rank 4.)
-  elbow = { pose = { 0, -0.97, 0, -0.6, -PI / 2, 0 }, nudge = { 0, 0.25, -0.5, 0.25, 0, 0 },
+  -- Onto the stretched arm (q3 = 0) from the elbow bent by 0.5 rad, and held there.
+  elbow = { pose = "elbow_singular", nudge = { 0, 0.25, -0.5, 0.25, 0, 0 },
             move_time = 1.0, duration = 1.3 },
   -- Onto the wrist centre on the base axis from 0.15 rad of shoulder lift away, and held there.
   shoulder = { pose = "shoulder_singular", nudge = { 0, 0.15, 0, 0, 0, 0 }, move_time = 1.0, duration = 1.3 },

@@ -121,6 +121,9 @@ TEST_CASE("real arms: J loses rank at the named singular poses and only there", 
       const Vec s = singularValues(model.jacobian());
       // Exact singularities: sigma_min is round-off of J's entries (~1e-16 of sigma_max ~ 2).
       CHECK(s[5] < 1e-12 * s[0]);
+      // A named *_singular pose is one singularity, not two at once: J loses one rank only (the
+      // UR5e's zero pose is elbow and wrist singular, and says so).
+      if (pose.size() > 9 && pose.compare(pose.size() - 9, 9, "_singular") == 0) CHECK(s[4] > 1e-2 * s[0]);
       CHECK(std::isinf(model.conditionNumber()));
       CHECK_THROWS_AS(model.taskInertia(), std::domain_error);
     }
