@@ -575,7 +575,7 @@ return osclab.lab{
     local h = o.posture_hold
     if h and h.position_motion and h.pinv_position_motion then
       lines[#lines + 1] = string.format("Self-motion with the pose held: joints moved up to %.3f rad; the flange moved %.1e m, "
-        .. "%.1e rad (dynamically consistent) against %.2f m, %.2f rad (pseudo-inverse projector)", h.joint_motion,
+        .. "%.1e rad (your N^T) against %.2f m, %.2f rad (the pseudo-inverse projector)", h.joint_motion,
         h.position_motion, h.orientation_motion, h.pinv_position_motion, h.pinv_orientation_motion)
       lines[#lines + 1] = string.format("  |N^T M (q_p - q)| at rest: %.1e", h.residual)
     end

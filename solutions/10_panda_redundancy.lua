@@ -46,7 +46,8 @@ end
 ---   F* = S (xdd_d + Kv (xd_d - xdot) + Kp e),  F = Lambda (F* - S Jdot qd) + Jbar^T (C qd + g),
 ---   tau0 = M (Kp0 (q_p - q) - Kv0 qd - k grad H(q)) + C qd + g.
 function M.redundant_controller(ctx, e)
-  local Mq, G = ctx.M, ctx.gains
+  local Mq = ctx.M
+  local G = ctx.gains
   local S = M.selection_matrix(G.directions)
   local J = S * ctx.J
   local Lambda = M.task_inertia(J, Mq)
