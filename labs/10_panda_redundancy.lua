@@ -370,11 +370,12 @@ local function property(field, what)
 end
 
 -- Closed-loop tolerances. With a perfect model the decoupling is exact at each sample; between
--- samples (1 kHz zero-order hold) the pose leaks: 5e-5 (m and rad together) in the reference while
--- the joints swing by 0.77 rad; the pseudo-inverse projector moves it by ~1. The closed form
--- holds to 2e-3 of the step in the reference. At rest |N^T M (q_p - q)| is ~1e-3 of where it
--- started after 2 s (the posture converges exponentially); the runs match the reference's to
--- round-off, so 1e-3 rad on the final joint angles tells a different null-space law.
+-- samples (1 kHz zero-order hold) the pose leaks: 1.3e-5 m and 4.5e-5 rad in the reference while
+-- the joints travel 0.55 rad (0.77 rad in all); the pseudo-inverse projector moves it by 0.04 m
+-- and 2.4 rad. The closed form holds to 2e-3 of the step in the reference (1.4e-3 with the
+-- position rows alone). At rest |N^T M (q_p - q)| is 2.6e-5 in the reference after 2 s; without
+-- C qd + g in tau0 it is 0.29. The runs of a right solution match the reference's to round-off,
+-- so 1e-3 rad on the final joint angles tells a different null-space law.
 local HOLD_TOL, CLOSED_FORM, SAME_Q = 5e-4, 1e-2, 1e-3
 
 local function completed(out)
@@ -459,7 +460,7 @@ return osclab.lab{
                                  osclab.expect.at_most(out.orientation_motion, c.tolerance, "largest orientation error [rad]"),
                                  osclab.expect.at_least(out.joint_motion, 0.3, "largest joint travel [rad]"))
       end },
-    { name = "the posture settles where N^T M (q_p - q) = 0", experiment = "posture_hold", points = 1, tolerance = 1e-2,
+    { name = "the posture settles where N^T M (q_p - q) = 0", experiment = "posture_hold", points = 1, tolerance = 1e-3,
       message = "at rest the null-space part of the posture error should vanish, in the reference's pose",
       check = function(out, ref, c)
         local ok, detail = completed(out)
