@@ -236,8 +236,14 @@ local function posture_hold(student, p, run)
     end }))
   out.pinv_position_motion, out.pinv_orientation_motion = pose_motion(pinv)
   skipped[#skipped + 1] = draw(run, function()
-    osclab.plot{ results = { res, pinv }, channel = "e", title = "Pose error while the posture moves",
-                 file = run.name .. "_pose_error.png" }
+    res:plot_3d{ snapshots = 6, target = hold, title = "Self-motion: the elbow swings, the flange stays",
+                 file = run.name .. "_3d.png" }
+    pinv:plot_3d{ snapshots = 6, target = hold, title = "The same with the pseudo-inverse projector",
+                  file = run.name .. "_pinv_3d.png" }
+    osclab.plot{ results = { res, pinv }, channel = "e", components = { 1, 2, 3 },
+                 title = "Position error while the posture moves [m]", file = run.name .. "_position_error.png" }
+    osclab.plot_orientation_error{ results = { res, pinv }, title = "Orientation error while the posture moves",
+                                   file = run.name .. "_orientation_error.png" }
     osclab.plot{ results = { res, pinv }, channel = "q", title = "Joint angles [rad]", file = run.name .. "_q.png" }
     res:csv(run.name .. ".csv")
     pinv:csv(run.name .. "_pinv.csv")
@@ -260,8 +266,12 @@ local function set_point(student, p, run)
   out.position_deviation, out.position_t = closed_form_deviation(res, kp, { 1, 2, 3 })
   out.orientation_deviation, out.orientation_t = closed_form_deviation(res, kp, { 4, 5, 6 })
   skipped[#skipped + 1] = draw(run, function()
-    res:plot{ "e", title = "Pose error x_d - x (closed form: e0 (1 + wn t) exp(-wn t) per row)",
-              file = run.name .. "_error.png" }
+    res:plot{ "e", components = { 1, 2, 3 }, title = "Position error p_d - p (closed form: e0 (1 + wn t) exp(-wn t) per row)",
+              file = run.name .. "_position_error.png" }
+    res:plot_orientation_error{ title = "Orientation error log(R_d R^T) (on one axis: e0 (1 + wn t) exp(-wn t))",
+                                file = run.name .. "_orientation_error.png" }
+    res:plot_3d{ snapshots = 5, target = target, title = "Pose set point, posture in the null space",
+                 file = run.name .. "_3d.png" }
     res:plot{ "q", title = "Joint angles (the posture settles in the null space)", file = run.name .. "_q.png" }
     res:csv(run.name .. ".csv")
   end)
@@ -297,8 +307,12 @@ local function joint_limits(student, p, run)
                  title = string.format("Joint %d (range %.4f .. %.4f rad): with and without the limit term",
                                        p.joint, LOWER[p.joint], UPPER[p.joint]),
                  file = run.name .. "_q" .. p.joint .. ".png" }
-    osclab.plot{ results = { with, without }, channel = "e", title = "Pose error along the turn",
-                 file = run.name .. "_pose_error.png" }
+    osclab.plot{ results = { with, without }, channel = "e", components = { 1, 2, 3 },
+                 title = "Position error along the turn [m]", file = run.name .. "_position_error.png" }
+    osclab.plot_orientation_error{ results = { with, without }, title = "Orientation error along the turn",
+                                   file = run.name .. "_orientation_error.png" }
+    osclab.plot_3d{ results = { with, without }, snapshots = 5, title = "The pose turned about z: with and without the limit term",
+                    file = run.name .. "_3d.png" }
     with:csv(run.name .. ".csv")
     without:csv(run.name .. "_without.csv")
   end)
@@ -332,8 +346,10 @@ local function selection(student, p, run)
     if i > 3 then out.held = math.max(out.held, math.abs(e[e.rows][i])) end
   end
   skipped[#skipped + 1] = draw(run, function()
-    res:plot{ "e", title = "Pose error: the selected rows follow the closed form, the free ones drift",
-              file = run.name .. "_error.png" }
+    res:plot{ "e", components = { 1, 2, 3 }, title = "Position error: the selected rows, on the closed form [m]",
+              file = run.name .. "_position_error.png" }
+    res:plot_orientation_error{ title = "Orientation error: the free rows drift with the posture",
+                                file = run.name .. "_orientation_error.png" }
     res:plot{ "q", title = "Joint angles", file = run.name .. "_q.png" }
     res:csv(run.name .. ".csv")
   end)
