@@ -220,6 +220,14 @@ void pushStudentTable(lua_State* L, const Lab& lab, StudentProxy* proxy, const S
   lua_setmetatable(L, -2);
 }
 
+// A failed run's kind and whose fault it is. The sandbox's "overloaded" (its hang guard fired
+// before the CPU-time limit) is the machine's, never the solution's: a grader error, not graded.
+void markFailure(Json& out, const std::string& kind, bool solutionsFault) {
+  const bool overloaded = kind == "overloaded";
+  out["kind"] = overloaded ? "grader error" : kind;
+  out["student"] = solutionsFault && !overloaded;
+}
+
 std::string firstPart(const std::string& error, std::string* traceback) {
   const auto pos = error.find("\nstack traceback:");
   if (pos == std::string::npos) return error;
@@ -352,9 +360,8 @@ RunRecord runExperiment(const Lab& lab, const RunKey& key, const Solution& solut
         state.load(solution.path, solution.display);
       if (probe) probe->inStudent = 0;
     } catch (const StudentError& e) {
-      out["kind"] = e.kindName();
+      markFailure(out, e.kindName(), !solution.reference);  // the reference failing to load is the lab's problem
       out["error"] = e.what();
-      out["student"] = !solution.reference;  // the reference failing to load is the lab's problem
       out["printed"] = state.takeOutput();
       return dumpJson(out);
     }
@@ -390,8 +397,7 @@ RunRecord runExperiment(const Lab& lab, const RunKey& key, const Solution& solut
         const std::string anonymous = "'function defined at [C]:-1'";
         if (auto p = message.find(anonymous); p != std::string::npos)
           message.replace(p, anonymous.size(), "'" + proxy.lastFunction + "'");
-        out["kind"] = proxy.lastKind;
-        out["student"] = !solution.reference;
+        markFailure(out, proxy.lastKind, !solution.reference);
       } else {
         // The lab's own code failed (or its bindings, on the lab's values): a grader fault,
         // unless the message names the solution's file (a value of the solution the lab passed on).
@@ -473,12 +479,20 @@ RunRecord runExperiment(const Lab& lab, const RunKey& key, const Solution& solut
         r.error = labLoopMessage(labDisplay, exp.name, wl.cpuSeconds);
         return r;
       }
+      if (!w.cpuLimit) {
+        // The kill timer (kWallGuardFactor times the CPU-time limit) before the CPU-time limit:
+        // the worker got too little CPU, which is the machine's doing (solutions cannot block).
+        char cpu[64];
+        std::snprintf(cpu, sizeof cpu, "%g", wl.cpuSeconds);
+        r.kind = "grader error";
+        r.error = who + " of experiment '" + exp.name + "' did not finish within " + buf +
+                  " s of wall-clock time (the hang guard) before its CPU-time limit of " + cpu +
+                  " s: the machine was overloaded (or the grader hung)";
+        return r;
+      }
       r.kind = "timeout";
-      r.error = who + " of experiment '" + exp.name + "' " +
-                (w.cpuLimit ? std::string("used more than ") + buf +
-                                  " s of CPU time (the run's CPU-time limit) and was stopped"
-                            : std::string("did not finish within ") + buf +
-                                  " s of wall-clock time (the hang guard) and was stopped");
+      r.error = who + " of experiment '" + exp.name + "' used more than " + buf +
+                " s of CPU time (the run's CPU-time limit) and was stopped";
       break;
     }
     case WorkerOutcome::Status::Crashed:

@@ -56,6 +56,7 @@ const char* StudentError::kindName() const {
     case Kind::Forbidden: return "forbidden";
     case Kind::BadResult: return "bad result";
     case Kind::Missing: return "missing";
+    case Kind::Overloaded: return "overloaded";
   }
   return "error";
 }
@@ -72,7 +73,7 @@ constexpr std::size_t kMaxSourceBytes = 1u << 20;  // solution files and load() 
 constexpr int kMaxCopyDepth = 8;
 constexpr int kMaxCopyItems = 100000;
 
-enum class Abort { None, Timeout, Instructions, Memory, Forbidden, BadResult };
+enum class Abort { None, Timeout, Instructions, Memory, Forbidden, BadResult, Overloaded };
 
 // Tests only (simulateDeschedulingForTests): every read of the sandbox's wall clock is this much
 // later than the one before, as if the thread were descheduled between any two reads.
@@ -110,8 +111,10 @@ struct Sandbox {
   const std::string* function = nullptr;  // the function called, or nullptr while loading
   std::int64_t instructions = 0;          // executed in this call
   // The thread's CPU clock at the start of the call, estimated at the call's first CPU check
-  // (see checkCpu); negative until then.
-  double cpuStart = -1;
+  // (see checkCpu). The estimate may be negative (a worker's thread starts its CPU clock at 0 at
+  // fork), so whether it was made is a flag of its own.
+  double cpuStart = 0;
+  bool cpuStartKnown = false;
   Clock::time_point callStart{}, deadline{};  // deadline: the hang guard
   Clock::time_point lastHook{}, lastCpuCheck{};
   int slowIntervals = 0;     // consecutive hook intervals slower than kSlowInterval
@@ -213,8 +216,10 @@ std::string secondsText(double s) {
 // time counts in the worker's RLIMIT_CPU, the run's CPU-time limit.
 void checkCpu(lua_State* L, Impl* I, Clock::time_point now) {
   const double cpuNow = threadCpuSeconds();
-  if (I->cpuStart < 0)
+  if (!I->cpuStartKnown) {
     I->cpuStart = cpuNow - std::chrono::duration<double>(now - I->callStart).count();
+    I->cpuStartKnown = true;
+  }
   if (cpuNow - I->cpuStart > I->limits.callCpuSeconds) {
     I->stop(Abort::Timeout, limitText(I, "the per-call CPU-time limit",
                                       "used more than " + secondsText(I->limits.callCpuSeconds) +
@@ -267,9 +272,12 @@ void countHook(lua_State* L, lua_Debug*) {
     checkCpu(L, I, now);
   }
   if (now > I->deadline) {
-    I->stop(Abort::Timeout, limitText(I, "the hang guard; the machine may be overloaded",
-                                      "did not finish within " + secondsText(I->limits.callWallSeconds) +
-                                          " of wall-clock time"));
+    // The CPU-time limit has not stopped the call (checkCpu runs every few ms), so the thread got
+    // less than that in callWallSeconds (four times as long): the machine, not the code, is slow.
+    I->stop(Abort::Overloaded, "the machine was overloaded: " + (I->function ? "the call to '" + *I->function + "'" : "loading " + I->displayName) +
+                                   " did not finish within " + secondsText(I->limits.callWallSeconds) +
+                                   " of wall-clock time, though it had not used its " +
+                                   secondsText(I->limits.callCpuSeconds) + " of CPU time (the hang guard)");
     raiseAbort(L, I);
   }
   if (interval > 1) watchForSlowInstructions(L, I, now);
@@ -1264,7 +1272,7 @@ void beginCall(Impl* I, const std::string* function) {
   I->memoryHit = false;
   I->slowIntervals = 0;
   I->cpuAtSlowHook = -1;
-  I->cpuStart = -1;
+  I->cpuStartKnown = false;
   I->callStart = I->lastHook = I->lastCpuCheck = wallNow();
   I->deadline = I->callStart + std::chrono::duration_cast<Clock::duration>(
                                    std::chrono::duration<double>(I->limits.callWallSeconds));
@@ -1304,6 +1312,7 @@ StudentError classify(Impl* I, int status, const std::string& message) {
     case Abort::Memory: return StudentError(K::Memory, I->abortText);
     case Abort::Forbidden: return StudentError(K::Forbidden, I->abortText);
     case Abort::BadResult: return StudentError(K::BadResult, I->abortText);
+    case Abort::Overloaded: return StudentError(K::Overloaded, I->abortText);
     case Abort::None: break;
   }
   if (status == LUA_ERRMEM || I->memoryHit) return StudentError(K::Memory, I->memoryText);

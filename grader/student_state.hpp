@@ -48,11 +48,14 @@ class StudentError : public std::runtime_error {
   enum class Kind {
     Syntax,     // the file does not compile: "my03.lua:12: '=' expected near 'end'"
     Runtime,    // an error raised by student code, with file:line
-    Timeout,    // an instruction budget or a CPU-time limit ran out (or the hang guard fired)
+    Timeout,    // an instruction budget or a CPU-time limit ran out
     Memory,     // the memory limit was reached
     Forbidden,  // a refused operation (binary chunk, __gc metatable, os/io access, ...)
     BadResult,  // a return value that cannot cross (function, NaN, wrong type)
     Missing,    // the solution does not define the requested function
+    // Not the solution's doing: the hang guard fired before the CPU-time limit, so the machine
+    // gave the call too little CPU. The grader reports it as not graded, never as a low score.
+    Overloaded,
   };
   StudentError(Kind kind, const std::string& message) : std::runtime_error(message), kind_(kind) {}
   Kind kind() const { return kind_; }

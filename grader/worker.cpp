@@ -426,7 +426,7 @@ WorkerOutcome runIsolated(const std::function<std::string()>& job, const WorkerL
       break;
     case kTagStudent:
       out.status = WorkerOutcome::Status::Failed;
-      if (buffer[5] >= 0 && buffer[5] <= static_cast<char>(StudentError::Kind::Missing))
+      if (buffer[5] >= 0 && buffer[5] <= static_cast<char>(StudentError::Kind::Overloaded))
         out.studentError = static_cast<StudentError::Kind>(buffer[5]);
       out.message = std::move(body);
       break;

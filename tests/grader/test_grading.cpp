@@ -2,9 +2,11 @@
 // only what they break, and the same verdicts twice.
 #include <catch2/catch.hpp>
 
+#include <chrono>
 #include <regex>
 
 #include "grader/grading.hpp"
+#include "grader/student_state.hpp"
 #include "support.hpp"
 
 using namespace osclab::grader;
@@ -214,4 +216,37 @@ TEST_CASE("grading with one job or several gives the same report apart from timi
   const GradeReport automatic = grade(*lab, fixture("mini_solution.lua"));
   CHECK(automatic.lanes == std::min(defaultGradingJobs(), 8));  // mini lab: 5 student + 3 reference runs
   CHECK(automatic.fullMarks());
+}
+
+TEST_CASE("a machine so loaded that the hang guard fires before the CPU-time limit: not graded, "
+          "never a timeout of the student's", "[grading][load]") {
+  // One call of about 4e6 Lua instructions (20 ms idle). Every read of the sandbox's wall clock
+  // is made 6 ms late in the workers (forked from here, so they inherit it): the call's 20 s
+  // hang guard (4 x its 5 s of CPU time) passes long before it has used its CPU time.
+  TempDir dir;
+  osclab::test::writeText(dir / "busy_lab.lua", R"(
+return osclab.lab{
+  id = "busy_lab", title = "One long call", solution = "busy_solution.lua",
+  limits = { call_seconds = 0.5 },
+  functions = { { name = "work", receives = "nothing", returns = "a number", points = 1 } },
+  experiments = { { name = "work", uses = { "work" }, run = function(student) return { n = student.work() } end } },
+  checks = { { name = "works", experiment = "work", points = 1,
+               check = function(out) return osclab.expect.near(out.n, 500000500000, 0, "the sum") end } },
+}
+)");
+  osclab::test::writeText(dir / "busy_solution.lua",
+                          "return { work = function() local s = 0; for k = 1, 1000000 do s = s + k end return s end }");
+  auto lab = Lab::load(dir / "busy_lab.lua");
+  const GradeReport idle = grade(*lab, dir / "busy_solution.lua");
+  CHECK(idle.graded);
+  CHECK(idle.fullMarks());
+  osclab::grader::simulateDeschedulingForTests(std::chrono::milliseconds(6));
+  const GradeReport loaded = grade(*lab, dir / "busy_solution.lua");
+  osclab::grader::simulateDeschedulingForTests(std::chrono::nanoseconds(0));
+  INFO(textReport(loaded, false));
+  CHECK_FALSE(loaded.graded);
+  CHECK(loaded.graderError);
+  CHECK(loaded.status == "grader_error");
+  CHECK_THAT(loaded.problem, Contains("the machine was overloaded") && Contains("hang guard"));
+  CHECK_THAT(loaded.problem, !Contains("timeout"));
 }

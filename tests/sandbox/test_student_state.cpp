@@ -251,8 +251,10 @@ TEST_CASE("the budgets per call and per run, the CPU-time limit and the hang gua
              "  while true do if a < b then n = n + 1 end end\n"
              "end }", l);
     auto e = errorOf([&] { callNumbers(s.state, "f", 0, 0); });
-    CHECK(e.kind() == Kind::Timeout);
-    CHECK_THAT(e.what(), Catch::Contains("did not finish within 0.2 s of wall-clock time") &&
+    // Wall-clock time running out before CPU time is the machine's doing, not the code's.
+    CHECK(e.kind() == Kind::Overloaded);
+    CHECK_THAT(e.what(), Catch::StartsWith("the machine was overloaded: the call to 'f' did not finish within 0.2 s "
+                                           "of wall-clock time") &&
                              Catch::Contains("hang guard"));
   }
   SECTION("loading is a call too") {
