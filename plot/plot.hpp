@@ -103,7 +103,7 @@ struct TimeSeriesSpec {
   std::string title;
   /// A logarithmic value axis (condition numbers, errors over decades); values <= 0 are left out.
   bool logY = false;
-  std::vector<ReferenceCurve> references;
+  std::vector<ReferenceCurve> references = {};  // curves given by values, drawn dashed (plots.md)
 };
 
 /// The arm's joint positions at some recorded samples: joints[k] belongs to sample rows[k]
