@@ -1,7 +1,7 @@
 // PNG pixels for the plot tests (libpng's simplified API): what a person would see where.
 #pragma once
 
-#include <png.h>
+#include "support/png.hpp"
 
 #include <algorithm>
 #include <cstdint>
@@ -28,20 +28,8 @@ struct Pixels {
 
 /// Decodes a PNG file's bytes; throws std::runtime_error if it is not one.
 inline Pixels decodePngPixels(const std::string& png) {
-  png_image image;
-  std::memset(&image, 0, sizeof image);
-  image.version = PNG_IMAGE_VERSION;
-  if (!png_image_begin_read_from_memory(&image, png.data(), png.size()))
-    throw std::runtime_error(std::string("not a PNG: ") + image.message);
-  image.format = PNG_FORMAT_RGB;
   Pixels out;
-  out.width = static_cast<int>(image.width);
-  out.height = static_cast<int>(image.height);
-  out.rgb.resize(PNG_IMAGE_SIZE(image));
-  if (!png_image_finish_read(&image, nullptr, out.rgb.data(), 0, nullptr)) {
-    png_image_free(&image);
-    throw std::runtime_error(std::string("cannot decode the PNG: ") + image.message);
-  }
+  out.rgb = osclab::test::decodePngAs(png, PNG_FORMAT_RGB, &out.width, &out.height);
   return out;
 }
 

@@ -7,7 +7,7 @@
 #include <sys/wait.h>
 #include <unistd.h>
 
-#include <png.h>
+#include "support/png.hpp"
 
 #include <chrono>
 #include <cstdlib>
@@ -62,20 +62,8 @@ std::string findChromium() {
 }
 
 Image decodePng(const std::string& png) {
-  png_image image;
-  std::memset(&image, 0, sizeof image);
-  image.version = PNG_IMAGE_VERSION;
-  if (!png_image_begin_read_from_memory(&image, png.data(), png.size()))
-    throw std::runtime_error(std::string("not a PNG: ") + image.message);
-  image.format = PNG_FORMAT_RGBA;
   Image out;
-  out.width = static_cast<int>(image.width);
-  out.height = static_cast<int>(image.height);
-  out.rgba.resize(PNG_IMAGE_SIZE(image));
-  if (!png_image_finish_read(&image, nullptr, out.rgba.data(), 0, nullptr)) {
-    png_image_free(&image);
-    throw std::runtime_error(std::string("cannot decode the PNG: ") + image.message);
-  }
+  out.rgba = osclab::test::decodePngAs(png, PNG_FORMAT_RGBA, &out.width, &out.height);
   return out;
 }
 
