@@ -25,6 +25,8 @@ namespace {
 
 const std::string kMiniLab = fixture("mini_lab.lua");
 const std::string kReference = fixture("mini_solution.lua");
+// Its looping runs cannot end by themselves (the fixture's header): for the tests that interrupt.
+const std::string kInterruptibleLab = fixture("interruptible_lab.lua");
 
 std::string faultLab(const std::string& name) { return fixture("faults/" + name + ".lua"); }
 
@@ -285,11 +287,11 @@ TEST_CASE("SIGINT mid-batch: finished rows kept, the rest interrupted, no tempor
           "[app][faults][interrupt]") {
   TempDir dir;
   TempDir tmp;
-  // hangs.lua spends its call limit (1 s) in each of its arith runs: slow enough to be caught
-  // in the middle.
+  // On the interruptible lab, hangs.lua's runs cannot end by themselves: once the reference's
+  // row is graded, the signal certainly finds the six others unfinished, on any machine.
   writeText(dir / "class/a_first.lua", readText(kReference));
   for (const char* name : {"b", "c", "d", "e", "f", "g"}) writeText(dir / ("class/" + std::string(name) + ".lua"), readText(fixture("subs/hangs.lua")));
-  const pid_t pid = startOsclab({"grade", kMiniLab, dir / "class", "--gradebook", dir / "g.csv", "--jobs", "2"},
+  const pid_t pid = startOsclab({"grade", kInterruptibleLab, dir / "class", "--gradebook", dir / "g.csv", "--jobs", "2"},
                                 tmp.path.string(), dir / "out.txt", dir / "err.txt");
   const bool started = waitFor(dir / "err.txt", "graded 1/7", 120);
   ::kill(pid, SIGINT);
@@ -302,42 +304,59 @@ TEST_CASE("SIGINT mid-batch: finished rows kept, the rest interrupted, no tempor
   const auto csv = parseCsv(readText(dir / "g.csv"), wellFormed);
   CHECK(wellFormed);
   REQUIRE(csv.size() == 8);
-  int finished = 0, interrupted = 0;
   for (std::size_t i = 1; i < csv.size(); ++i) {
+    INFO(csv[i][0]);
     CHECK(csv[i].size() == csv[0].size());
-    if (csv[i][4] == "interrupted") {
-      ++interrupted;
-      CHECK_THAT(csv[i][5], Contains("interrupted (SIGINT)"));
-      CHECK(csv[i][2] == "0");
+    if (csv[i][0] == "a_first") {
+      CHECK(csv[i][4] == "graded");
+      CHECK(csv[i][2] == "4");
     } else {
-      ++finished;
+      CHECK(csv[i][4] == "interrupted");
+      CHECK_THAT(csv[i][5], Contains("interrupted (SIGINT)"));
     }
   }
-  CHECK(finished >= 1);
-  CHECK(interrupted >= 1);
-  CHECK(finished + interrupted == 7);
   CHECK(entriesOf(tmp.path.string()).empty());  // no /tmp/osclab-grade-*, no references.json
   CHECK(temporaryFiles(dir.path.string()).empty());
 }
+
+namespace {
+/// The pids of `pid`'s children now.
+std::vector<pid_t> childrenOf(pid_t pid) {
+  std::vector<pid_t> pids;
+  std::istringstream in(readText("/proc/" + std::to_string(pid) + "/task/" + std::to_string(pid) + "/children"));
+  for (long child = 0; in >> child;) pids.push_back(static_cast<pid_t>(child));
+  return pids;
+}
+
+/// Whether `pid` (a child of the test) has ended; its exit code in `code` if so.
+bool endedWith(pid_t pid, int& code) {
+  int status = 0;
+  const pid_t r = ::waitpid(pid, &status, WNOHANG);
+  if (r != pid) return false;
+  code = WIFEXITED(status) ? WEXITSTATUS(status) : 128 + WTERMSIG(status);
+  return true;
+}
+}  // namespace
 
 TEST_CASE("a worker killed from outside while the solution runs: a grader error, not the student's crash",
           "[app][faults]") {
   TempDir dir;
   TempDir tmp;
-  // hangs.lua's add loops until its 1 s call limit: its first run's worker lives that long.
-  const pid_t pid = startOsclab({"grade", kMiniLab, fixture("subs/hangs.lua"), "--jobs", "1", "--json", dir / "r.json"},
+  // hangs.lua's add never returns on the interruptible lab: its run's worker lives until killed.
+  // Every worker found is killed, as the OOM killer would (one may end by itself between the
+  // look and the kill; the endless one cannot), until osclab ends.
+  const pid_t pid = startOsclab({"grade", kInterruptibleLab, fixture("subs/hangs.lua"), "--jobs", "1", "--json", dir / "r.json"},
                                 tmp.path.string(), dir / "out.txt", dir / "err.txt");
-  const std::string children = "/proc/" + std::to_string(pid) + "/task/" + std::to_string(pid) + "/children";
-  long worker = 0;
-  const auto end = std::chrono::steady_clock::now() + std::chrono::seconds(60);
-  while (worker == 0 && std::chrono::steady_clock::now() < end) {
-    std::istringstream(readText(children)) >> worker;
-    if (worker == 0) std::this_thread::sleep_for(std::chrono::milliseconds(5));
+  int code = -1;
+  int killed = 0;
+  const auto end = std::chrono::steady_clock::now() + std::chrono::seconds(120);  // a hang guard
+  while (!endedWith(pid, code) && std::chrono::steady_clock::now() < end) {
+    for (pid_t worker : childrenOf(pid)) killed += ::kill(worker, SIGKILL) == 0;
+    std::this_thread::sleep_for(std::chrono::milliseconds(5));
   }
-  if (worker > 0) ::kill(static_cast<pid_t>(worker), SIGKILL);  // as the OOM killer would
-  const int code = exitCodeOf(pid);
+  if (code == -1) code = exitCodeOf(pid);
   INFO(readText(dir / "out.txt") << readText(dir / "err.txt"));
-  REQUIRE(worker > 0);
+  REQUIRE(killed > 0);
   CHECK(code == 3);
   CHECK_THAT(readText(dir / "out.txt"), Contains("not graded: grader error") && Contains("was killed from outside"));
   checkGraderErrorJson(dir / "r.json", "killed from outside (SIGKILL");
@@ -347,13 +366,14 @@ TEST_CASE("SIGTERM while one submission is graded: no verdict, a results.json th
           "[app][faults][interrupt]") {
   TempDir dir;
   TempDir tmp;
-  const pid_t pid = startOsclab({"grade", kMiniLab, fixture("subs/hangs.lua"), "--json", dir / "r.json", "--jobs", "1"},
+  // On the interruptible lab hangs.lua's grading cannot end by itself: once a worker exists, the
+  // signal certainly finds it unfinished.
+  const pid_t pid = startOsclab({"grade", kInterruptibleLab, fixture("subs/hangs.lua"), "--json", dir / "r.json", "--jobs", "1"},
                                 tmp.path.string(), dir / "out.txt", dir / "err.txt");
-  const std::string children = "/proc/" + std::to_string(pid) + "/task/" + std::to_string(pid) + "/children";
   bool running = false;  // a worker exists: the runs have begun
-  const auto end = std::chrono::steady_clock::now() + std::chrono::seconds(60);
+  const auto end = std::chrono::steady_clock::now() + std::chrono::seconds(60);  // a hang guard
   while (!running && std::chrono::steady_clock::now() < end) {
-    running = !readText(children).empty();
+    running = !childrenOf(pid).empty();
     if (!running) std::this_thread::sleep_for(std::chrono::milliseconds(5));
   }
   ::kill(pid, SIGTERM);
@@ -372,12 +392,22 @@ TEST_CASE("SIGINT during a practice run: stopped, no plot folder or temporary fi
           "[app][faults][interrupt]") {
   TempDir dir;
   TempDir tmp;
-  const pid_t pid = startOsclab({kMiniLab, "--solution", fixture("subs/hangs.lua"), "--out", dir / "out"},
+  // The interruptible lab's first run writes control.csv and its plot; its second, hangs.lua's
+  // add, cannot end by itself. The CSV is the sign that the runs are under way, and the signal
+  // certainly finds the second one still running.
+  const pid_t pid = startOsclab({kInterruptibleLab, "--solution", fixture("subs/hangs.lua"), "--out", dir / "out"},
                                 tmp.path.string(), dir / "out.txt", dir / "err.txt");
-  const bool started = waitFor(dir / "out.txt", "solution:", 60);
-  std::this_thread::sleep_for(std::chrono::milliseconds(300));  // into the runs (not a timing assertion)
-  ::kill(pid, SIGINT);
-  const int code = exitCodeOf(pid);
+  const auto end = std::chrono::steady_clock::now() + std::chrono::seconds(60);  // a hang guard
+  bool started = false;
+  int code = -1;
+  while (!started && !endedWith(pid, code) && std::chrono::steady_clock::now() < end) {
+    started = std::filesystem::exists(dir / "out/control_q.png");
+    if (!started) std::this_thread::sleep_for(std::chrono::milliseconds(5));
+  }
+  if (code == -1) {
+    ::kill(pid, SIGINT);
+    code = exitCodeOf(pid);
+  }
   INFO(readText(dir / "out.txt") << readText(dir / "err.txt"));
   REQUIRE(started);
   CHECK(code == 130);
