@@ -17,7 +17,7 @@ using Catch::Matchers::Contains;
 namespace {
 
 constexpr int kTimedOut = 124;  // timeout(1)'s exit code
-const std::string kTimeout = "timeout 60 ";
+const std::string kTimeout = "timeout 600 ";  // a hang guard only, far above a loaded machine's time
 
 std::string quoted(const std::string& s) {
   std::string q = "'";

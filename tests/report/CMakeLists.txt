@@ -19,7 +19,7 @@ if(TARGET osclab)
   # The pages are made once per test run (lab 03 twice, ~5 s), before any browser test.
   add_test(NAME report.pages COMMAND test_report_browser "[.pages]")
   set_tests_properties(report.pages PROPERTIES FIXTURES_SETUP report_pages LABELS "browser")
-  catch_discover_tests(test_report_browser PROPERTIES LABELS "browser" FIXTURES_REQUIRED report_pages TIMEOUT 120)
+  catch_discover_tests(test_report_browser PROPERTIES LABELS "browser" FIXTURES_REQUIRED report_pages TIMEOUT 600)
   # The live view under Xvfb (hidden tag [.view]): Simbody's visualizer on a virtual display,
   # screenshot with ImageMagick's import. On by default where the three programs are there
   # (setup.sh installs them); -DOSCLAB_TEST_VIEW=OFF leaves it out.
@@ -33,6 +33,6 @@ if(TARGET osclab)
     message(STATUS "The --view test is left out: it needs xvfb-run, import (imagemagick) and simbody-visualizer (./setup.sh installs them)")
   elseif(OSCLAB_TEST_VIEW)
     add_test(NAME report.view_under_xvfb COMMAND test_report_browser "[.view]")
-    set_tests_properties(report.view_under_xvfb PROPERTIES LABELS "view;browser" RUN_SERIAL ON TIMEOUT 180)
+    set_tests_properties(report.view_under_xvfb PROPERTIES LABELS "view;browser" RUN_SERIAL ON TIMEOUT 600)
 endif()
 endif()

@@ -33,7 +33,7 @@ class Browser {
  public:
   /// Starts chromium with an empty profile in a new folder under `scratch`. Throws
   /// std::runtime_error if it cannot start or does not answer within `timeoutSeconds`.
-  explicit Browser(const std::string& scratch, double timeoutSeconds = 30);
+  explicit Browser(const std::string& scratch, double timeoutSeconds = 120);  // a hang guard
   ~Browser();
   Browser(const Browser&) = delete;
   Browser& operator=(const Browser&) = delete;

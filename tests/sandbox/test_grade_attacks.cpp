@@ -43,7 +43,7 @@ std::string quote(const std::string& s) {
 // Runs `osclab grade LAB SUBMISSION --json results.json --out out` inside `dir`.
 Graded grade(const fs::path& submission, const fs::path& dir, const fs::path& lab = kFixture) {
   const fs::path json = dir / "results.json", log = dir / "log.txt";
-  const std::string cmd = "cd " + quote(dir.string()) + " && timeout 120 " + quote(OSCLAB_EXE) +
+  const std::string cmd = "cd " + quote(dir.string()) + " && timeout 600 " + quote(OSCLAB_EXE) +
                           " grade " + quote(lab.string()) + " " + quote(submission.string()) +
                           " --json results.json --out out > log.txt 2>&1";
   const int status = std::system(cmd.c_str());

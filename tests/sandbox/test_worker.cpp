@@ -19,9 +19,11 @@ using Status = osclab::grader::WorkerOutcome::Status;
 namespace fs = std::filesystem;
 
 namespace {
+// Limits for jobs that end by themselves: the kill timer is only a hang guard, far above any
+// load's delay (the tests of the kill timer set their own).
 WorkerLimits quick() {
   WorkerLimits l;
-  l.wallSeconds = 1.0;
+  l.wallSeconds = 60.0;
   l.cpuSeconds = 5.0;
   return l;
 }
