@@ -12,6 +12,11 @@
 #include <filesystem>
 #include <ostream>
 #include <thread>
+#include <fstream>
+#include <memory>
+#include <string>
+#include <cstring>
+#include <sys/wait.h>
 
 namespace fs = std::filesystem;
 
@@ -127,6 +132,160 @@ void addRunsMenu(SimTK::Visualizer& viz) {
 
 }  // namespace
 
+namespace {
+
+/// The simbody-visualizer process a Visualizer just started: the one child of this process
+/// with that name that `known` does not hold yet (0 if none is found). Simbody keeps its pid
+/// to itself; it is needed to tell a crash from a window the user closed.
+pid_t newVisualizerChild(const std::vector<pid_t>& known) {
+  std::error_code ec;
+  for (const auto& task : fs::directory_iterator("/proc/self/task", ec)) {
+    std::ifstream children(task.path() / "children");
+    for (long pid = 0; children >> pid;) {
+      std::ifstream comm("/proc/" + std::to_string(pid) + "/comm");
+      std::string name;
+      std::getline(comm, name);
+      if (name.rfind("simbody-visuali", 0) == 0 && std::find(known.begin(), known.end(), pid) == known.end())
+        return static_cast<pid_t>(pid);
+    }
+  }
+  return 0;
+}
+
+/// How a visualizer process ended, once its pipe broke.
+struct VisualizerEnd {
+  bool crashed = false;  // killed by a signal (its own fault), not closed
+  std::string how;       // "simbody-visualizer was killed by signal 11, Segmentation fault", ...
+};
+
+/// Waits (briefly: its end of the pipe is closed, so it has ended or is ending) for the
+/// visualizer process `pid` and says how it ended.
+VisualizerEnd visualizerEnd(pid_t pid) {
+  if (pid <= 0) return {false, "simbody-visualizer is gone"};
+  int status = 0;
+  pid_t r = 0;
+  for (int i = 0; i < 200 && (r = ::waitpid(pid, &status, WNOHANG)) == 0; ++i)
+    std::this_thread::sleep_for(std::chrono::milliseconds(10));
+  if (r != pid) return {false, "simbody-visualizer is gone"};
+  if (WIFSIGNALED(status))
+    return {true, "simbody-visualizer was killed by signal " + std::to_string(WTERMSIG(status)) + ", " +
+                      ::strsignal(WTERMSIG(status))};
+  return {false, "simbody-visualizer exited with status " + std::to_string(WEXITSTATUS(status)) +
+                     ": the window was closed or its display went away"};
+}
+
+/// One visualizer window with osclab's drawing in it. A window whose program has ended is
+/// abandoned, never destroyed: Simbody's destructor would write to the dead pipe and throw.
+struct Window {
+  SimTK::MultibodySystem system;
+  SimTK::SimbodyMatterSubsystem matter{system};
+  ArmDrawing* drawing = new ArmDrawing;  // the visualizer owns it
+  SimTK::Visualizer::InputSilo* silo = new SimTK::Visualizer::InputSilo;  // the visualizer owns it
+  std::unique_ptr<SimTK::Visualizer> viz;
+  SimTK::State state;
+  pid_t pid = 0;
+
+  Window(const std::vector<ViewRun>& runs, const std::vector<pid_t>& earlier) {
+    const SimTK::Array_<SimTK::String> searchPath(1, SimTK::String(visualizerFolder()));
+    viz = std::make_unique<SimTK::Visualizer>(system, searchPath);
+    pid = newVisualizerChild(earlier);
+    viz->setShutdownWhenDestructed(true);
+    viz->setBackgroundType(SimTK::Visualizer::SolidColor);
+    viz->setBackgroundColor(SimTK::White);
+    viz->setShowShadows(false);
+    viz->setShowFrameRate(false);
+    viz->setShowSimTime(true);
+    viz->setWindowTitle("osclab --view");
+    viz->addDecorationGenerator(drawing);
+    viz->addInputListener(silo);
+    state = system.realizeTopology();
+    system.realize(state, SimTK::Stage::Position);
+    drawing->run = &runs.front();
+    viz->drawFrameNow(state);
+    addRunsMenu(*viz);
+  }
+
+  /// What the menu or the keys asked for since the last look (0: nothing).
+  int pick() {
+    int menu = 0, item = 0, last = 0;
+    while (silo->takeMenuPick(menu, item))
+      if (menu == 1) last = item;
+    unsigned key = 0, modifiers = 0;
+    while (silo->takeKeyHit(key, modifiers))
+      if (const int k = keyItem(key)) last = k;
+    return last;
+  }
+
+  /// Faces the run: planar runs face the x-y plane from +z, centred on everything the run shows;
+  /// spatial ones look on from the front, z up. Planar cameras are logged (tests read them).
+  void placeCamera(const ViewRun& run, std::ostream& log) {
+    double x0 = INFINITY, x1 = -INFINITY, y0 = INFINITY, y1 = -INFINITY;
+    for (const auto& frame : run.joints)
+      for (const Vec3& p : frame) x0 = std::min(x0, p(0)), x1 = std::max(x1, p(0)), y0 = std::min(y0, p(1)), y1 = std::max(y1, p(1));
+    for (const Vec3& p : run.targets) x0 = std::min(x0, p(0)), x1 = std::max(x1, p(0)), y0 = std::min(y0, p(1)), y1 = std::max(y1, p(1));
+    const double reach = std::max({x1 - x0, y1 - y0, 0.2});
+    drawing->scale = reach / 2;
+    if (run.dim == 3) {
+      viz->setSystemUpDirection(SimTK::ZAxis);
+      viz->setCameraTransform(SimTK::Transform(SimTK::Rotation(SimTK::Pi / 2, SimTK::XAxis),
+                                               SimTK::Vec3((x0 + x1) / 2, y0 - 1.5 * reach, 0.5 * reach)));
+      viz->setCameraFieldOfView(kFieldOfView);
+      viz->pointCameraAt(SimTK::Vec3((x0 + x1) / 2, (y0 + y1) / 2, 0.3 * reach), SimTK::Vec3(0, 0, 1));
+      return;
+    }
+    const double cx = (x0 + x1) / 2, cy = (y0 + y1) / 2;
+    // The window is wider than tall: the height (with 15 % margin) decides the distance.
+    const double distance = 1.15 * std::max(y1 - y0, (x1 - x0) * 0.75) / 2 / std::tan(kFieldOfView / 2) + 0.1;
+    viz->setCameraTransform(SimTK::Transform(SimTK::Vec3(cx, cy, distance)));
+    viz->setCameraFieldOfView(kFieldOfView);
+    log << "camera: centre (" << cx << ", " << cy << "), distance " << distance << " m, field of view " << kFieldOfView
+        << " rad\n";
+  }
+
+  /// Plays `run` in real time (or slowed down: frame k at its time over the speed), then holds
+  /// its last pose a second. Returns what was picked meanwhile (0: nothing).
+  int play(const ViewRun& run, const ViewOptions& options, const std::function<bool()>& stopped) {
+    const auto start = std::chrono::steady_clock::now();
+    int asked = 0;
+    for (std::size_t k = 0; k < run.t.size() && !stopped(); ++k) {
+      std::this_thread::sleep_until(start + std::chrono::duration<double>((run.t[k] - run.t.front()) / options.speed));
+      drawing->frame = k;
+      state.setTime(run.t[k]);
+      viz->drawFrameNow(state);
+      if ((asked = pick()) != 0) return asked;
+    }
+    const auto hold = std::chrono::steady_clock::now() + std::chrono::seconds(1);
+    while (!asked && !stopped() && std::chrono::steady_clock::now() < hold) {
+      std::this_thread::sleep_for(std::chrono::milliseconds(50));
+      asked = pick();
+    }
+    return asked;
+  }
+
+  /// After the last run: waits for the menu or a key (replay, another run, quit) or Ctrl-C.
+  int waitForPick(const std::function<bool()>& stopped) {
+    int asked = 0;
+    for (int k = 1; !(asked = pick()) && !stopped(); ++k) {
+      // The held frame drawn again twice a second notices a window that went away (its pipe
+      // breaks) instead of waiting for a pick that cannot come.
+      if (k % 10 == 0) viz->drawFrameNow(state);
+      std::this_thread::sleep_for(std::chrono::milliseconds(50));
+    }
+    return asked;
+  }
+};
+
+/// The run shown after run `i` of `n` when `asked` was picked (kQuit: none).
+std::size_t nextRun(std::size_t i, std::size_t n, int asked) {
+  if (asked == kReplay) return i;
+  if (asked == kPrevious) return (i + n - 1) % n;
+  return (i + 1) % n;
+}
+
+constexpr int kMostReopenings = 3;  // a visualizer that keeps crashing is reported, not reopened forever
+
+}  // namespace
+
 void viewRuns(const std::vector<ViewRun>& runs, const ViewOptions& options, std::ostream& log) {
   const char* display = std::getenv("DISPLAY");
   if (!display || !*display)
@@ -136,112 +295,53 @@ void viewRuns(const std::vector<ViewRun>& runs, const ViewOptions& options, std:
     log << "view: nothing to show (nothing was simulated)\n";
     return;
   }
-  const SimTK::Array_<SimTK::String> searchPath(1, SimTK::String(visualizerFolder()));
-  // A window closed (or a visualizer that died) is a write error on its pipe, reported, never
-  // SIGPIPE ending osclab.
+  // A window closed (or a visualizer that died) is a write error on its pipe, handled below,
+  // never SIGPIPE ending osclab.
   ::signal(SIGPIPE, SIG_IGN);
-
-  SimTK::MultibodySystem system;
-  SimTK::SimbodyMatterSubsystem matter(system);
-  auto* drawing = new ArmDrawing;  // the visualizer owns it
-  SimTK::Visualizer viz(system, searchPath);
-  viz.setShutdownWhenDestructed(true);
-  viz.setBackgroundType(SimTK::Visualizer::SolidColor);
-  viz.setBackgroundColor(SimTK::White);
-  viz.setShowShadows(false);
-  viz.setShowFrameRate(false);
-  viz.setShowSimTime(true);
-  viz.setWindowTitle("osclab --view");
-  viz.addDecorationGenerator(drawing);
-  auto* silo = new SimTK::Visualizer::InputSilo;
-  viz.addInputListener(silo);
-  SimTK::State state = system.realizeTopology();
-  system.realize(state, SimTK::Stage::Position);
-  drawing->run = &runs.front();
-  viz.drawFrameNow(state);
-  addRunsMenu(viz);
-
   const auto stopped = [&] { return options.stop && options.stop(); };
-  // What the menu or the keys asked for since the last look (0: nothing).
-  const auto pick = [&] {
-    int menu = 0, item = 0, last = 0;
-    while (silo->takeMenuPick(menu, item))
-      if (menu == 1) last = item;
-    unsigned key = 0, modifiers = 0;
-    while (silo->takeKeyHit(key, modifiers))
-      if (const int k = keyItem(key)) last = k;
-    return last;
-  };
+  std::vector<pid_t> ended;  // the visualizer processes that have ended
+  Window* window = new Window(runs, ended);  // never deleted once its program ended (see Window)
   std::size_t i = 0;
   bool playedAll = false;
   while (!stopped()) {
-    const ViewRun& run = runs[i];
-    drawing->run = &run;
-    drawing->colour = kColours[i % (sizeof kColours / sizeof *kColours)];
-    // The camera: planar runs face the x-y plane from +z, centred on everything the run shows.
-    double x0 = INFINITY, x1 = -INFINITY, y0 = INFINITY, y1 = -INFINITY;
-    for (const auto& frame : run.joints)
-      for (const Vec3& p : frame) x0 = std::min(x0, p(0)), x1 = std::max(x1, p(0)), y0 = std::min(y0, p(1)), y1 = std::max(y1, p(1));
-    for (const Vec3& p : run.targets) x0 = std::min(x0, p(0)), x1 = std::max(x1, p(0)), y0 = std::min(y0, p(1)), y1 = std::max(y1, p(1));
-    const double reach = std::max({x1 - x0, y1 - y0, 0.2});
-    drawing->scale = reach / 2;
-    if (run.dim == 3) {
-      viz.setSystemUpDirection(SimTK::ZAxis);
-      viz.setCameraTransform(SimTK::Transform(SimTK::Rotation(SimTK::Pi / 2, SimTK::XAxis),
-                                              SimTK::Vec3((x0 + x1) / 2, y0 - 1.5 * reach, 0.5 * reach)));
-      viz.setCameraFieldOfView(kFieldOfView);
-      viz.pointCameraAt(SimTK::Vec3((x0 + x1) / 2, (y0 + y1) / 2, 0.3 * reach), SimTK::Vec3(0, 0, 1));
-    } else {
-      const double cx = (x0 + x1) / 2, cy = (y0 + y1) / 2;
-      // The window is wider than tall: the height (with 15 % margin) decides the distance.
-      const double distance = 1.15 * std::max(y1 - y0, (x1 - x0) * 0.75) / 2 / std::tan(kFieldOfView / 2) + 0.1;
-      viz.setCameraTransform(SimTK::Transform(SimTK::Vec3(cx, cy, distance)));
-      viz.setCameraFieldOfView(kFieldOfView);
-      log << "camera: centre (" << cx << ", " << cy << "), distance " << distance << " m, field of view " << kFieldOfView
-          << " rad\n";
-    }
-    log << "view: playing " << run.title << " (" << i + 1 << "/" << runs.size() << ")"
-        << (run.diverged.empty() ? "" : ", diverged: " + run.diverged) << "\n";
-    log.flush();
-    // Real time (or slowed down): frame k is shown at its time over the speed.
-    const auto start = std::chrono::steady_clock::now();
-    int asked = 0;
-    for (std::size_t k = 0; k < run.t.size() && !stopped(); ++k) {
-      std::this_thread::sleep_until(start + std::chrono::duration<double>((run.t[k] - run.t.front()) / options.speed));
-      drawing->frame = k;
-      state.setTime(run.t[k]);
-      viz.drawFrameNow(state);
-      if ((asked = pick()) != 0) break;
-    }
-    // Hold the last pose a second (or until a pick), then on to the next run.
-    const auto hold = std::chrono::steady_clock::now() + std::chrono::seconds(1);
-    while (!asked && !stopped() && std::chrono::steady_clock::now() < hold) {
-      std::this_thread::sleep_for(std::chrono::milliseconds(50));
-      asked = pick();
-    }
-    if (asked == kQuit) break;
-    if (asked == kReplay) continue;
-    if (asked == kPrevious) {
-      i = (i + runs.size() - 1) % runs.size();
-      continue;
-    }
-    if (i + 1 == runs.size()) playedAll = true;
-    if (playedAll && options.once) break;
-    if (playedAll && !asked) {
-      // Every run was shown: wait for the menu (replay, another run, quit) or Ctrl-C.
-      log << "view: every run was shown; pick Runs > Replay, Next, Previous or Quit in the window, press r, n, p or q "
-             "there, or Ctrl-C here\n";
+    try {
+      const ViewRun& run = runs[i];
+      window->drawing->run = &run;
+      window->drawing->colour = kColours[i % (sizeof kColours / sizeof *kColours)];
+      window->placeCamera(run, log);
+      log << "view: playing " << run.title << " (" << i + 1 << "/" << runs.size() << ")"
+          << (run.diverged.empty() ? "" : ", diverged: " + run.diverged) << "\n";
       log.flush();
-      while (!(asked = pick()) && !stopped()) std::this_thread::sleep_for(std::chrono::milliseconds(50));
+      int asked = window->play(run, options, stopped);
       if (asked == kQuit) break;
-      if (asked == kReplay) continue;
-      if (asked == kPrevious) {
-        i = (i + runs.size() - 1) % runs.size();
-        continue;
+      if (i + 1 == runs.size() && !asked) playedAll = true;
+      if (playedAll && options.once) break;
+      if (playedAll && !asked && !stopped()) {
+        log << "view: every run was shown; pick Runs > Replay, Next, Previous or Quit in the window, press r, n, p "
+               "or q there, or Ctrl-C here\n";
+        log.flush();
+        if ((asked = window->waitForPick(stopped)) == kQuit) break;
       }
+      i = nextRun(i, runs.size(), asked);
+    } catch (const SimTK::Exception::Base&) {
+      // The pipe broke: the window was closed, its display went away, or simbody-visualizer
+      // crashed (a known fault of that program, seen about once in 20 starts under load on a
+      // virtual display). A crash reopens the window on the same run; anything else ends the view.
+      const VisualizerEnd end = visualizerEnd(window->pid);
+      ended.push_back(window->pid);
+      if (!end.crashed) {
+        log << "view: the window closed (" << end.how << "); the view ends\n";
+        return;
+      }
+      if (static_cast<int>(ended.size()) > kMostReopenings)
+        throw std::runtime_error("the window crashed " + std::to_string(ended.size()) + " times (last: " + end.how +
+                                 "); not reopened again");
+      log << "view: the window crashed (" << end.how << "); reopening it\n";
+      log.flush();
+      window = new Window(runs, ended);
     }
-    i = (i + 1) % runs.size();
   }
+  delete window;  // alive: closed as usual (Simbody shuts its program down)
 }
 
 }  // namespace osclab

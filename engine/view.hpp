@@ -41,8 +41,9 @@ class ViewUnavailable : public std::runtime_error {
 
 /// Plays `runs` in a visualizer window, printing what it shows (and the camera of planar
 /// views: "camera: centre (x, y), distance d m, field of view f rad") on `log`. Returns when
-/// every run was played (once), or the menu's "quit" was picked, or stop() says so. Throws
-/// ViewUnavailable before any window opens when it cannot.
+/// every run was played (once), or the menu's "quit" was picked, or stop() says so, or the window
+/// closed (said on `log`). A visualizer that crashed is restarted on the same run (at most three
+/// times, then this throws). Throws ViewUnavailable before any window opens when it cannot.
 void viewRuns(const std::vector<ViewRun>& runs, const ViewOptions& options, std::ostream& log);
 
 }  // namespace osclab

@@ -16,6 +16,8 @@
 #include <filesystem>
 #include <fstream>
 #include <sstream>
+#include <thread>
+#include <atomic>
 
 #include "browser.hpp"
 
@@ -32,6 +34,13 @@ std::string readText(const fs::path& p) {
   std::ostringstream s;
   s << in.rdbuf();
   return s.str();
+}
+
+/// Moves the page's slider by its URL (`#t=...`) and returns once the page's own hashchange
+/// listener, registered before this one, has drawn the new time: an event to wait for, not a delay.
+void setHash(Browser& b, const std::string& hash) {
+  b.evaluate("new Promise(function(r){ window.addEventListener('hashchange', function(){ r(); }, { once: true }); "
+             "location.hash = '" + hash + "'; })");
 }
 
 int run(const std::string& command) {
@@ -161,7 +170,7 @@ TEST_CASE("lab 03's report opens with no console error, requests nothing but its
   CHECK_FALSE(near(shot.at(int(std::lround(px)) + 20, int(std::lround(py)) - 20), 0x1f, 0x77, 0xb4));
   // The screenshot docs/images/report_03.png is copied from (tools/update-docs-screenshots.sh):
   // lab 03's line out of reach, the Jacobian transpose beside the inverse Jacobian at t = 1.2 s.
-  b.evaluate("location.hash = 't=1.2'; new Promise(function(r){ setTimeout(r, 50); })");
+  setHash(b, "t=1.2");
   viewOf(b, "near_singular");
   b.evaluate("window.scrollBy(0, -60)");
   fs::create_directories(OSCLAB_SCREENSHOT_DIR);
@@ -176,7 +185,7 @@ TEST_CASE("two slider positions differ where the arm moved and nowhere else", "[
   const View v = viewOf(b, "regulation");
   const Image a = decodePng(b.screenshot());
   const double t1 = 1.0;
-  b.evaluate("location.hash = 't=" + std::to_string(t1) + "'; new Promise(function(r){ setTimeout(r, 50); })");
+  setHash(b, "t=" + std::to_string(t1));
   REQUIRE(viewOf(b, "regulation").top == v.top);  // the same scroll position
   const Image c = decodePng(b.screenshot());
   REQUIRE(a.width == c.width);
@@ -360,62 +369,126 @@ TEST_CASE("osclab grade --out writes report.html with every check and animates o
   CHECK_FALSE(fs::exists(dir / "practice" / "report.html"));
 }
 
-/// Runs `args` (a lab or a script holding the two-link arm still at q = (0.5, 0.9)) with --view
-/// under Xvfb, captures the screen 1.5 s after `playing` appears in the log, and checks that the
-/// arm's pixels are where the camera the log reports puts them. Returns the screenshot's path.
-fs::path checkViewShowsHeldArm(const std::string& name, const std::string& args, const std::string& playing) {
-  const fs::path dir = kPages.parent_path() / name;
-  fs::remove_all(dir);
-  fs::create_directories(dir);
-  const std::string script = "OSCLAB_VIEW_ONCE=1 '" OSCLAB_EXE "' " + args + " --out '" + (dir / "out").string() +
-                             "' --view > '" + (dir / "log").string() + "' 2>&1 & pid=$!\n"
-                             "for i in $(seq 1 300); do grep -q '" + playing + "' '" + (dir / "log").string() +
-                             "' && break; sleep 0.1; done\nsleep 1.5\nimport -window root '" + (dir / "shot.png").string() +
-                             "'\nwait $pid\n";
-  std::ofstream(dir / "run.sh") << script;
-  REQUIRE(run("timeout 120 xvfb-run -a -s '-screen 0 1024x768x24' bash '" + (dir / "run.sh").string() + "' >/dev/null 2>&1") == 0);
-  const std::string log = readText(dir / "log");
-  INFO(log);
-  REQUIRE(log.find(playing) != std::string::npos);
-  CHECK(log.find("failed") == std::string::npos);
-  // The camera the view says it chose: it faces the x-y plane from +z, with the vertical field of view.
-  const auto at = log.find("camera: centre (");
-  REQUIRE(at != std::string::npos);
-  double cx = 0, cy = 0, distance = 0, fov = 0;
-  REQUIRE(std::sscanf(log.c_str() + at, "camera: centre (%lf, %lf), distance %lf m, field of view %lf rad", &cx, &cy,
-                      &distance, &fov) == 4);
-  const Image shot = decodePng(readText(dir / "shot.png"));
+/// What a screenshot of the live view holding the two-link arm still at q = (0.5, 0.9) shows,
+/// given the camera the view's log reports: the window, and the arm's colour at the middle of
+/// each link and at the tip, the background above the base.
+struct HeldArmShot {
+  bool window = false, upperArm = false, forearm = false, tip = false, background = false;
+  bool right() const { return window && upperArm && forearm && tip && background; }
+};
+
+HeldArmShot lookAtHeldArm(const Image& shot, double cx, double cy, double distance, double fov) {
+  HeldArmShot seen;
   // The window: the white rectangle on the black root window.
   int x0 = shot.width, x1 = -1, y0 = shot.height, y1 = -1;
   for (int y = 0; y < shot.height; ++y)
     for (int x = 0; x < shot.width; ++x)
       if (near(shot.at(x, y), 255, 255, 255, 3)) x0 = std::min(x0, x), x1 = std::max(x1, x), y0 = std::min(y0, y), y1 = std::max(y1, y);
-  REQUIRE(x1 > x0 + 100);
+  seen.window = x1 > x0 + 100;
+  if (!seen.window) return seen;
   // Perspective: a point in the plane z = 0 lands (p - c) * (H / 2) / (distance tan(fov / 2)) from
   // the window's centre (y up on screen).
   const double k = (y1 - y0 + 1) / 2.0 / (distance * std::tan(fov / 2));
   auto pixel = [&](double x, double y) { return std::pair<double, double>{(x0 + x1) / 2.0 + (x - cx) * k, (y0 + y1) / 2.0 - (y - cy) * k}; };
-  auto armColoured = [&](double px, double py) {
+  auto armColoured = [&](std::pair<double, double> at) {
     // The run's colour, shaded by the light: blue well above red.
     for (int dy = -3; dy <= 3; ++dy)
       for (int dx = -3; dx <= 3; ++dx) {
-        const std::uint8_t* p = shot.at(int(std::lround(px)) + dx, int(std::lround(py)) + dy);
+        const std::uint8_t* p = shot.at(int(std::lround(at.first)) + dx, int(std::lround(at.second)) + dy);
         if (p[2] > 90 && p[2] > p[0] + 50) return true;
       }
     return false;
   };
   const double q1 = 0.5, q2 = 0.9;
   const double ex = std::cos(q1), ey = std::sin(q1), tx = ex + std::cos(q1 + q2), ty = ey + std::sin(q1 + q2);
-  const auto [m1x, m1y] = pixel(ex / 2, ey / 2);                   // the middle of the upper arm
-  const auto [m2x, m2y] = pixel((ex + tx) / 2, (ey + ty) / 2);     // the middle of the forearm
-  const auto [tpx, tpy] = pixel(tx, ty);                           // the tip
-  CHECK(armColoured(m1x, m1y));
-  CHECK(armColoured(m2x, m2y));
-  CHECK(armColoured(tpx, tpy));
-  // ... and not where the arm is not: above the base, left of the forearm, the background.
+  seen.upperArm = armColoured(pixel(ex / 2, ey / 2));
+  seen.forearm = armColoured(pixel((ex + tx) / 2, (ey + ty) / 2));
+  seen.tip = armColoured(pixel(tx, ty));
+  // ... and not where the arm is not: above the base, left of the forearm.
   const auto [nx, ny] = pixel(0.2, 1.2);
-  CHECK(near(shot.at(int(std::lround(nx)), int(std::lround(ny))), 255, 255, 255, 10));
-  return dir / "shot.png";
+  seen.background = near(shot.at(int(std::lround(nx)), int(std::lround(ny))), 255, 255, 255, 10);
+  return seen;
+}
+
+/// A shell script's lines that start a virtual display of its own (Xvfb picks a free number
+/// itself: two tests at once never share one, as `xvfb-run -a` can) and export DISPLAY; $xvfb
+/// is its pid.
+std::string ownDisplay(const fs::path& dir) {
+  const std::string fifo = (dir / "display.fifo").string();
+  return "rm -f '" + fifo + "'; mkfifo '" + fifo + "'\n"
+         "Xvfb -displayfd 5 -screen 0 1024x768x24 -nolisten tcp 5>'" + fifo + "' 2>/dev/null & xvfb=$!\n"
+         "read -r n < '" + fifo + "'; export DISPLAY=:$n\n";
+}
+
+/// Runs `args` (a lab or a script holding the two-link arm still at q = (0.5, 0.9)) with --view
+/// on a virtual display and checks that the arm's pixels are where the camera the log reports
+/// puts them. No delay decides the verdict: once the log says every run was shown (every frame
+/// and the camera were sent to the visualizer), the screen is captured every 0.2 s until a
+/// capture shows the held arm or 100 captures did not (a hang guard); then the view is stopped
+/// with SIGINT. With `crashFirst`, the visualizer is first killed with SIGSEGV (as its own
+/// crashes end it) and the captures wait for the reopened window. Returns the last capture.
+fs::path checkViewShowsHeldArm(const std::string& name, const std::string& args, const std::string& playing,
+                               bool crashFirst = false) {
+  const fs::path dir = kPages.parent_path() / name;
+  fs::remove_all(dir);
+  fs::create_directories(dir);
+  const std::string d = dir.string();
+  const std::string shown = crashFirst ? "[ $(grep -c 'every run was shown' '" + d + "/log') -ge 2 ]"
+                                       : "grep -q 'every run was shown' '" + d + "/log'";
+  const std::string script =
+      ownDisplay(dir) +
+      "'" OSCLAB_EXE "' " + args + " --out '" + d + "/out' --view > '" + d + "/log' 2>&1 & pid=$!\n"
+      "for i in $(seq 1 600); do grep -q 'every run was shown' '" + d + "/log' && break; sleep 0.1; done\n" +
+      (crashFirst ? "pkill -SEGV -P $pid simbody-visuali\n"
+                    "for i in $(seq 1 600); do " + shown + " && break; sleep 0.1; done\n"
+                  : "") +
+      "for i in $(seq 1 100); do\n"
+      "  import -window root '" + d + "/capture.png' && mv '" + d + "/capture.png' '" + d + "/shot-'$i'.png'\n"
+      "  [ -f '" + d + "/seen' ] && break; sleep 0.2\n"
+      "done\n"
+      "kill -INT $pid; wait $pid; echo $? > '" + d + "/exit'; kill $xvfb\n";
+  std::ofstream(dir / "run.sh") << script;
+  int status = -1;
+  std::atomic<bool> ended{false};
+  std::thread view([&] {
+    status = run("timeout 300 bash '" + (dir / "run.sh").string() + "' >/dev/null 2>&1");
+    ended = true;
+  });
+  HeldArmShot seen;
+  fs::path last;
+  for (int i = 1; i <= 100; ++i) {
+    const fs::path shot = dir / ("shot-" + std::to_string(i) + ".png");
+    while (!fs::exists(shot) && !ended) std::this_thread::sleep_for(std::chrono::milliseconds(20));
+    if (!fs::exists(shot)) break;  // the script ended without it
+    last = shot;
+    const std::string log = readText(dir / "log");
+    const auto at = log.rfind("camera: centre (");
+    double cx = 0, cy = 0, distance = 0, fov = 0;
+    if (at == std::string::npos || std::sscanf(log.c_str() + at, "camera: centre (%lf, %lf), distance %lf m, field of view %lf rad",
+                                               &cx, &cy, &distance, &fov) != 4)
+      break;
+    seen = lookAtHeldArm(decodePng(readText(shot)), cx, cy, distance, fov);
+    if (seen.right()) break;
+  }
+  std::ofstream(dir / "seen") << "1";
+  view.join();
+  const std::string log = readText(dir / "log");
+  INFO(log);
+  CHECK(status == 0);
+  REQUIRE(log.find(playing) != std::string::npos);
+  CHECK(log.find("failed") == std::string::npos);
+  // simbody-visualizer also crashes by itself now and then (engine/view.cpp): reopened, not failed.
+  if (!crashFirst && log.find("reopening it") != std::string::npos) WARN("the visualizer crashed by itself and was reopened");
+  if (crashFirst) CHECK(log.find("(simbody-visualizer was killed by signal 11, Segmentation fault); reopening it") != std::string::npos);
+  REQUIRE(log.find("camera: centre (") != std::string::npos);
+  REQUIRE_FALSE(last.empty());
+  INFO("the last capture: " << last.string());
+  REQUIRE(seen.window);
+  CHECK(seen.upperArm);
+  CHECK(seen.forearm);
+  CHECK(seen.tip);
+  CHECK(seen.background);
+  return last;
 }
 
 TEST_CASE("osclab --view under Xvfb shows the arm's pixels where its pose says", "[.view]") {
@@ -429,6 +502,32 @@ TEST_CASE("osclab SCRIPT.lua --view plays a scratch script's runs", "[.view]") {
   // The same still arm, simulated by a script that returns no lab.
   checkViewShowsHeldArm("view-scratch", "'" + std::string(OSCLAB_REPORT_FIXTURES) + "/view_scratch.lua'",
                         "view: playing view_scratch: held still");
+}
+
+TEST_CASE("osclab --view reopens a window whose visualizer crashed, on the same run", "[.view]") {
+  checkViewShowsHeldArm("view-crash", "'" + std::string(OSCLAB_REPORT_FIXTURES) + "/view_lab.lua'", "view: playing still",
+                        /*crashFirst=*/true);
+}
+
+TEST_CASE("osclab --view ends with a message when its display goes away", "[.view]") {
+  // Before, the view waited for a pick from a window that no longer existed, until Ctrl-C.
+  const fs::path dir = kPages.parent_path() / "view-display-gone";
+  fs::remove_all(dir);
+  fs::create_directories(dir);
+  const std::string d = dir.string();
+  std::ofstream(dir / "run.sh")
+      << ownDisplay(dir) + "'" OSCLAB_EXE "' '" + std::string(OSCLAB_REPORT_FIXTURES) + "/view_lab.lua' --out '" + d +
+             "/out' --view > '" + d + "/log' 2>&1 & pid=$!\n"
+             "for i in $(seq 1 600); do grep -q 'every run was shown' '" + d + "/log' && break; sleep 0.1; done\n"
+             "kill $xvfb\nwait $pid; echo $? > '" + d + "/exit'\n";
+  // No Ctrl-C is sent: the run ends by itself, or ctest's timeout says it hung.
+  REQUIRE(run("bash '" + (dir / "run.sh").string() + "' >/dev/null 2>&1") == 0);
+  const std::string log = readText(dir / "log");
+  INFO(log);
+  CHECK(log.find("every run was shown") != std::string::npos);
+  CHECK(log.find("view: the window closed (simbody-visualizer exited with status 1: the window was closed or its "
+                 "display went away); the view ends") != std::string::npos);
+  CHECK(readText(dir / "exit") == "0\n");  // the practice run's verdict: the view never changes it
 }
 
 TEST_CASE("osclab --view without a display says so, and the report is still written", "[view]") {
