@@ -9,6 +9,7 @@
 #include <nlohmann/json.hpp>
 
 #include "run.hpp"
+#include "support/xml.hpp"
 
 namespace fs = std::filesystem;
 using namespace osclab::test;
@@ -90,6 +91,7 @@ TEST_CASE("a solution named to forge PASS lines reaches no report raw", "[app][u
 
   const std::string xml = readText(dir / "j.xml");
   CHECK(firstRawControl(xml) == "");
+  CHECK(strictXmlProblem(xml) == "");
   CHECK_THAT(xml, Contains("\\x1b[2K\\x0d  PASS") && Contains("\\u{202e}.lua"));
 }
 

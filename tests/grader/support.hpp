@@ -7,6 +7,8 @@
 #include <string>
 #include <vector>
 
+#include "support/xml.hpp"
+
 namespace osclab::test {
 
 inline std::string fixture(const std::string& name) { return std::string(OSCLAB_FIXTURES) + "/" + name; }
@@ -37,8 +39,8 @@ inline std::string readText(const std::string& path) {
   return os.str();
 }
 
-/// A minimal XML reader: checks well-formedness (balanced tags, quoted attributes, known
-/// entities) and returns the elements as "path" strings ("testsuites/testsuite/testcase") with
+/// A minimal XML reader: checks well-formedness with a strict parser (strictXmlProblem) and its
+/// own (balanced tags, quoted attributes, known entities), and returns the elements as "path" strings ("testsuites/testsuite/testcase") with
 /// their attributes, enough to check a JUnit file's structure.
 struct XmlElement {
   std::string path, name;
@@ -51,6 +53,9 @@ struct XmlElement {
 };
 
 inline std::vector<XmlElement> parseXml(const std::string& xml, std::string& error) {
+  // First a strict parser (xmllint): well-formed to it, or the complaint is the error.
+  error = strictXmlProblem(xml);
+  if (!error.empty()) return {};
   std::vector<XmlElement> out;
   std::vector<std::string> stack;
   std::size_t i = 0;

@@ -207,6 +207,7 @@ TEST_CASE("grading with one job or several gives the same report apart from timi
       CHECK(more.lanes == jobs);  // the mini lab has more runs than that: every lane is started
       CHECK(withoutTimings(resultsJson(more)) == withoutTimings(resultsJson(one)));
       CHECK(withoutTimings(junitXml(more)) == withoutTimings(junitXml(one)));
+      CHECK(osclab::test::strictXmlProblem(junitXml(more)) == "");
       CHECK(textReport(more, false) == textReport(one, false));
       CHECK(more.score == one.score);
     }
