@@ -28,16 +28,20 @@ report::ReportPage gradePage(const Lab& lab, const GradeReport& r, const std::st
   for (const StudentFunction& f : lab.functions)
     p.functions.push_back(f.name + "(" + f.receives + ")" + (f.returns.empty() ? "" : " -> " + f.returns) +
                           (f.points >= 0 ? "  [" + points(f.points) + " points]" : ""));
+  // The page may reach the student: what it says of problems and checks is what results.json shows
+  // them (GradeReport::shownProblem; a hidden check by name and points only).
   const bool judged = !r.graderError && !r.interrupted;
-  if (!r.problem.empty())
-    p.notes.push_back(std::string(r.graderError ? "not graded: grader error: " : r.interrupted ? "not graded: " : "") + r.problem);
+  if (r.graderError)
+    p.notes.push_back("not graded: grader error" + (r.shownProblem.empty() ? std::string() : ": " + r.shownProblem));
+  else if (!r.shownProblem.empty())
+    p.notes.push_back(std::string(r.interrupted ? "not graded: " : "") + r.shownProblem);
   for (const CheckReport& c : r.checks) {
     const bool partial = !c.passed && c.score > 0;
     report::CheckLine line;
     line.verdict = !judged ? "----" : c.passed ? "PASS" : partial ? "PART" : "FAIL";
     line.points = (judged ? points(c.score) : "-") + "/" + points(c.maxScore);
     line.name = c.name + "  [" + c.visibility + "]";
-    if (judged && !c.passed) line.detail = c.output;
+    if (judged && !c.passed) line.detail = c.visibility == "visible" ? c.output : "(a hidden check: its details are for your instructor)";
     p.checks.push_back(line);
   }
   p.score = judged ? "score: " + points(r.score) + "/" + points(r.maxScore)

@@ -117,8 +117,10 @@ const char* kRunAutograder = R"sh(#!/usr/bin/env bash
 # always leaves a results.json there: osclab's verdict when it exits 0 or 1, otherwise a
 # results.json saying the GRADER failed, not the student (score 0, extra_data.status
 # "grader_error", extra_data.grader_error the reason), so such submissions can be found and
-# regraded: osclab's own when it wrote one that says so, else one written here with the end of
-# osclab's log. The log is printed too (Gradescope shows it to staff).
+# regraded: osclab's own when it wrote one that says so, else one written here saying what ended
+# (an exit code, a signal). osclab's log is printed (stdout, which Gradescope shows to staff only:
+# stdout_visibility "hidden") and never copied into results.json, whose output students read: the
+# log lists hidden checks with their inputs and expected values.
 # OSCLAB_AUTOGRADER_ROOT (default /autograder) and OSCLAB_BIN (default osclab) let you try it
 # locally against a folder laid out the same way and a freshly built osclab.
 set -u
@@ -139,15 +141,15 @@ json_text() {
 }
 
 # Writes results.json (whole: a temporary file renamed) for a submission the grader could not
-# judge: $1 what went wrong (one sentence), $2 osclab's exit code (-1: osclab did not end by itself).
+# judge: $1 what went wrong (one sentence of this script's own, never osclab's log), $2 osclab's
+# exit code (-1: osclab did not end by itself).
 grader_failed() {
-  local what reason tmp="$results.tmp.$$"
+  local what tmp="$results.tmp.$$"
   what="$(printf '%s' "$1" | json_text)"
   what="${what%\\n}"
-  reason="$(tail -c 1500 "$log" 2>/dev/null | json_text)"
-  printf '{"score": 0, "execution_time": 0, "output": "Not graded: grader error. The autograder could not grade this submission because the grader failed, not because of your code; please tell your instructor, who can regrade it.\\nWhat failed: %s\\n\\nWhat the grader said:\\n%s", "output_format": "text", "test_output_format": "text", "visibility": "visible", "stdout_visibility": "hidden", "extra_data": {"grader": "osclab", "graded": false, "status": "grader_error", "grader_error": "%s", "osclab_exit_code": %s}, "tests": [], "leaderboard": []}\n' \
-    "$what" "$reason" "$what" "$2" >"$tmp" && mv -f "$tmp" "$results"
-  echo "run_autograder: not graded, grader error: $1" >&2
+  printf '{"score": 0, "execution_time": 0, "output": "Not graded: grader error. The autograder could not grade this submission because the grader failed, not because of your code; please tell your instructor, who can regrade it.\\nWhat failed: %s\\n", "output_format": "text", "test_output_format": "text", "visibility": "visible", "stdout_visibility": "hidden", "extra_data": {"grader": "osclab", "graded": false, "status": "grader_error", "grader_error": "%s", "osclab_exit_code": %s}, "tests": [], "leaderboard": []}\n' \
+    "$what" "$what" "$2" >"$tmp" && mv -f "$tmp" "$results"
+  echo "run_autograder: not graded, grader error: $1 (osclab's log says why)" >&2
 }
 
 pid=

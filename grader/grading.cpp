@@ -16,6 +16,7 @@
 #include <cstring>
 #include <filesystem>
 #include <fstream>
+#include <set>
 #include <iostream>
 #include <sstream>
 
@@ -84,7 +85,7 @@ Json GradeReport::toJson() const {
                               {"printed", c.printed}});
   return Json{{"lab", labId},   {"title", title},   {"submission", submission}, {"graded", graded},
               {"grader_error", graderError}, {"interrupted", interrupted}, {"status", status},
-              {"problem", problem}, {"checks", checksJson}, {"score", score}, {"max_score", maxScore},
+              {"problem", problem}, {"shown_problem", shownProblem}, {"checks", checksJson}, {"score", score}, {"max_score", maxScore},
               {"execution_seconds", executionSeconds}};
 }
 
@@ -98,6 +99,7 @@ GradeReport GradeReport::fromJson(const Json& j) {
   r.interrupted = j.value("interrupted", false);
   r.status = j.value("status", "not_graded");
   r.problem = j.value("problem", "");
+  r.shownProblem = j.value("shown_problem", "");
   r.score = j.value("score", 0.0);
   r.maxScore = j.value("max_score", 0.0);
   r.executionSeconds = j.value("execution_seconds", 0.0);
@@ -179,6 +181,7 @@ GradeReport ungradedReport(const Lab& lab, const std::string& submission, const 
   r.submission = submission;
   r.graded = false;
   r.problem = reason;
+  r.shownProblem = reason;  // no run was made: the reason is about the submitted files
   std::map<int, int> perExperiment;
   for (const Check& c : lab.checks) {
     CheckReport k;
@@ -196,13 +199,15 @@ GradeReport ungradedReport(const Lab& lab, const std::string& submission, const 
   return r;
 }
 
-GradeReport graderErrorReport(const Lab& lab, const std::string& submission, const std::string& reason) {
+GradeReport graderErrorReport(const Lab& lab, const std::string& submission, const std::string& reason,
+                              const std::string& shownReason) {
   GradeReport r = ungradedReport(lab, submission, reason);
   r.graderError = true;
   r.status = "grader_error";
+  r.shownProblem = shownReason;
   for (CheckReport& c : r.checks) {
     c.graderProblem = true;
-    c.output = "Not graded: grader error: " + reason;
+    c.output = "Not graded: grader error" + (shownReason.empty() ? std::string() : ": " + shownReason);
   }
   return r;
 }
@@ -211,6 +216,7 @@ GradeReport interruptedReport(const Lab& lab, const std::string& submission, con
   GradeReport r = ungradedReport(lab, submission, reason);
   r.interrupted = true;
   r.status = "interrupted";
+  r.shownProblem = reason;  // a signal's name
   for (CheckReport& c : r.checks) c.output = "Not graded: " + reason;
   return r;
 }
@@ -235,6 +241,48 @@ std::string submissionStatus(const std::vector<const RunRecord*>& studentRuns) {
   }
   return worst < order.size() ? order[worst] : "graded";
 }
+
+namespace {
+
+void addOnce(std::vector<std::string>& list, const std::string& s) {
+  if (std::find(list.begin(), list.end(), s) == list.end()) list.push_back(s);
+}
+
+std::string joined(const std::vector<std::string>& parts, const std::string& separator) {
+  std::string out;
+  for (const std::string& p : parts) out += (out.empty() ? "" : separator) + p;
+  return out;
+}
+
+// What a student may read of why check `c` could not be judged: a visible check's reason (its
+// run's inputs are the student's to see), a hidden check's name only (its reason may quote its
+// inputs or its expected values).
+std::string shownGraderReason(const Check& c, const CheckVerdict& v) {
+  return c.visibility == Visibility::Visible ? v.graderReason
+                                             : "hidden check '" + c.name + "' could not be judged";
+}
+
+// The errors of the solution's runs as a student may read them (GradeReport::shownProblem): a
+// run that a visible check judges with its error, one that only hidden checks judge by its kind
+// (the error is the solution's own text, which may carry the hidden inputs it was given).
+std::string shownRunProblems(const Lab& lab, const std::vector<RunKey>& keys, const std::map<std::string, RunRecord>& runs) {
+  std::set<std::string> visibleRuns;
+  for (std::size_t i = 0; i < lab.checks.size(); ++i)
+    if (lab.checks[i].visibility == Visibility::Visible) visibleRuns.insert(keys[i].key());
+  std::vector<std::string> problems;
+  for (std::size_t i = 0; i < lab.checks.size(); ++i) {
+    const RunRecord& run = runs.at(keys[i].key());
+    if (run.ok) continue;
+    if (visibleRuns.count(keys[i].key()))
+      addOnce(problems, continuationIndented(run.error, "    "));
+    else
+      addOnce(problems, "a hidden check's run failed (" + (run.kind.empty() ? std::string("error") : run.kind) +
+                            "); what it said is for your instructor");
+  }
+  return joined(problems, "\n");
+}
+
+}  // namespace
 
 GradeReport gradeOneSubmission(const Lab& lab, const std::string& submission, const ReferenceProvider& references,
                                const std::string& outputDirectory, int jobs, bool animate) {
@@ -311,7 +359,7 @@ GradeReport gradeSubmission(const Lab& lab, const Solution& solution, const Refe
   r.graded = true;
   r.lanes = lanes;
   std::map<int, int> perExperiment;
-  std::vector<std::string> problems, graderReasons;
+  std::vector<std::string> problems, graderReasons, shownGraderReasons;
   bool interrupted = false;
   for (std::size_t i = 0; i < lab.checks.size(); ++i) {
     const Check& c = lab.checks[i];
@@ -322,6 +370,7 @@ GradeReport gradeSubmission(const Lab& lab, const Solution& solution, const Refe
     if (run.interrupted() || (ref != refs.end() && ref->second.interrupted())) interrupted = true;
     if (v.graderProblem && std::find(graderReasons.begin(), graderReasons.end(), v.graderReason) == graderReasons.end())
       graderReasons.push_back(v.graderReason);
+    if (v.graderProblem) addOnce(shownGraderReasons, shownGraderReason(c, v));
     CheckReport cr;
     cr.name = c.name;
     cr.number = std::to_string(c.experimentIndex + 1) + "." + std::to_string(++perExperiment[c.experimentIndex]);
@@ -357,7 +406,7 @@ GradeReport gradeSubmission(const Lab& lab, const Solution& solution, const Refe
     GradeReport n = interrupted ? interruptedReport(lab, solution.display,
                                                     std::string("grading was interrupted (") +
                                                         interruptSignalName(interruptSignal()) + ")")
-                                : graderErrorReport(lab, solution.display, reason);
+                                : graderErrorReport(lab, solution.display, reason, joined(shownGraderReasons, "; "));
     n.lanes = lanes;
     n.executionSeconds = seconds;
     return n;
@@ -367,6 +416,7 @@ GradeReport gradeSubmission(const Lab& lab, const Solution& solution, const Refe
   r.status = submissionStatus(studentRecords);
   // One problem a line; a message's own further lines indented, so they never pass for another.
   for (const std::string& p : problems) r.problem += (r.problem.empty() ? "" : "\n") + continuationIndented(p, "    ");
+  r.shownProblem = shownRunProblems(lab, studentKeys, runs);
   r.executionSeconds = seconds;
   return r;
 }
@@ -417,8 +467,10 @@ std::string textReport(const GradeReport& r, bool colour) {
 
 std::string resultsJson(const GradeReport& r) {
   if (r.graderError || r.interrupted)
-    return graderErrorResultsJson(r.interrupted ? r.problem + " (the grader was stopped)" : r.problem, r.labId,
-                                  r.maxScore, r.executionSeconds);
+    return graderErrorResultsJson(r.interrupted ? r.shownProblem + " (the grader was stopped)"
+                                  : r.shownProblem.empty() ? "see the grader's log (osclab's stderr)"
+                                                           : r.shownProblem,
+                                  r.labId, r.maxScore, r.executionSeconds);
   Json tests = Json::array();
   for (const CheckReport& c : r.checks) {
     Json t;
@@ -438,8 +490,8 @@ std::string resultsJson(const GradeReport& r) {
   }
   std::string output = escapeName(r.title) + "\nSubmission: " + escapeName(r.submission) + "\nScore: " +
                        fmtPoints(r.score) + "/" + fmtPoints(r.maxScore) + "\n";
-  if (!r.problem.empty())
-    output += (r.graded ? "\nProblems in your code:\n" : "\nNot graded: ") + escapeText(r.problem) + "\n";
+  if (!r.shownProblem.empty())
+    output += (r.graded ? "\nProblems in your code:\n" : "\nNot graded: ") + escapeText(r.shownProblem) + "\n";
   Json j;
   j["score"] = r.score;
   j["execution_time"] = std::round(r.executionSeconds * 1000) / 1000;
@@ -460,14 +512,15 @@ std::string graderErrorResultsJson(const std::string& reason, const std::string&
   Json j;
   j["score"] = 0;
   j["execution_time"] = std::round(executionSeconds * 1000) / 1000;
+  // Why is not said here: the reason may be about a hidden check (extra_data keeps a reason that
+  // says nothing hidden; the instructor's log, osclab's stderr, has the full one).
   j["output"] = "Not graded: grader error. The autograder could not grade this submission because the lab or the "
-                "grader failed, not because of your code; please tell your instructor.\nWhat failed: " +
-                escapeText(reason) + "\n";
+                "grader failed, not because of your code; please tell your instructor.\n";
   j["output_format"] = "text";
   j["test_output_format"] = "text";
   j["visibility"] = "visible";
   j["stdout_visibility"] = "hidden";
-  Json extra{{"grader", "osclab"}, {"graded", false}, {"status", "grader_error"}, {"grader_error", reason}};
+  Json extra{{"grader", "osclab"}, {"graded", false}, {"status", "grader_error"}, {"grader_error", escapeText(reason)}};
   if (!labId.empty()) extra["lab"] = labId;
   if (maxScore >= 0) extra["max_score"] = maxScore;
   j["extra_data"] = std::move(extra);
@@ -500,6 +553,17 @@ std::string xmlEntities(const std::string& s) {
 
 std::string xmlEscape(const std::string& s) { return xmlEntities(escapeText(s)); }       // element text
 std::string xmlAttribute(const std::string& s) { return xmlEntities(escapeName(s)); }    // one line
+
+// JUnit reaches students (a CI run, an LMS plug-in): a check that is not visible appears there by
+// name and points only, as on Gradescope; its message, what it expected and what the solution
+// printed (which may quote the hidden inputs it was given) are the instructor's (results.json's
+// hidden tests, the terminal report).
+bool shownToStudents(const CheckReport& c) { return c.visibility == "visible"; }
+
+std::string shownOutput(const CheckReport& c) {
+  if (shownToStudents(c) || c.graderProblem) return c.output;  // a grader problem's is shownProblem's
+  return "Test Failed (a hidden check: what it expected and what it saw are for your instructor)";
+}
 
 std::string seconds3(double s) {
   char buf[32];
@@ -538,12 +602,14 @@ std::string junitXml(const GradeReport& r) {
     os << "        <property name=\"visibility\" value=\"" << xmlAttribute(c.visibility) << "\"/>\n";
     os << "      </properties>\n";
     if (!c.passed) {
-      std::string first = c.output.substr(0, c.output.find('\n'));
+      const std::string output = shownOutput(c);
+      const std::string first = output.substr(0, output.find('\n'));
       os << "      <" << (c.graderProblem ? "error" : "failure") << " message=\"" << xmlAttribute(first) << "\" type=\""
-         << (c.graderProblem ? "grader" : "check") << "\">" << xmlEscape(c.output) << "</"
+         << (c.graderProblem ? "grader" : "check") << "\">" << xmlEscape(output) << "</"
          << (c.graderProblem ? "error" : "failure") << ">\n";
     }
-    if (!c.printed.empty()) os << "      <system-out>" << xmlEscape(c.printed) << "</system-out>\n";
+    if (!c.printed.empty() && shownToStudents(c))
+      os << "      <system-out>" << xmlEscape(c.printed) << "</system-out>\n";
     os << "    </testcase>\n";
   }
   os << "  </testsuite>\n</testsuites>\n";

@@ -30,7 +30,12 @@ struct GradeReport {
   bool graderError = false;              // not graded because the lab or the grader failed
   bool interrupted = false;              // not graded: grading was interrupted (SIGINT/SIGTERM)
   std::string status = "not_graded";     // the gradebook's status (docs/grading.md): submissionStatus()
-  std::string problem;                   // why not graded, or the errors of the solution
+  std::string problem;                   // why not graded, or the errors of the solution (the instructor's)
+  /// What a student may read of `problem` (results.json's visible output, JUnit, report.html):
+  /// the errors of the runs that visible checks judge, and of a hidden check's run only that it
+  /// failed; for a grader error, the reasons of visible checks only ("" says only "not graded").
+  /// Nothing of a hidden check's inputs or expected values (docs/grading.md, "What a student sees").
+  std::string shownProblem;
   std::vector<CheckReport> checks;
   double score = 0, maxScore = 0;
   double executionSeconds = 0;
@@ -85,7 +90,9 @@ int defaultGradingJobs();
 GradeReport ungradedReport(const Lab& lab, const std::string& submission, const std::string& reason);
 /// A report for a submission not graded because the lab or the grader failed (`reason` says
 /// what): graderError, status "grader_error", score 0, every check a grader problem.
-GradeReport graderErrorReport(const Lab& lab, const std::string& submission, const std::string& reason);
+/// `shownReason` is what a student may read of it (GradeReport::shownProblem; "" for nothing).
+GradeReport graderErrorReport(const Lab& lab, const std::string& submission, const std::string& reason,
+                              const std::string& shownReason = "");
 /// A report for a submission whose grading was interrupted: status "interrupted".
 GradeReport interruptedReport(const Lab& lab, const std::string& submission, const std::string& reason);
 
@@ -102,9 +109,11 @@ std::string junitXml(const GradeReport& r);
 /// same wording as a report with graderError (see graderErrorResultsJson).
 std::string failureResultsJson(const std::string& reason);
 /// results.json of a submission not graded because the lab or the grader failed: score 0 (the
-/// format has no "no score"), no tests (none failed), the output beginning with
-/// "Not graded: grader error", extra_data {graded: false, status: "grader_error", grader_error:
-/// reason, ...}. `labId` empty and `maxScore` < 0 leave those keys out.
+/// format has no "no score"), no tests (none failed), the visible output saying only that it was
+/// not graded because of a grader error (never why: a reason may name a hidden check's values),
+/// extra_data {graded: false, status: "grader_error", grader_error: reason, ...}: `reason` must
+/// hold nothing hidden (GradeReport::shownProblem; the full reason goes to the instructor's log,
+/// osclab's stderr). `labId` empty and `maxScore` < 0 leave those keys out.
 std::string graderErrorResultsJson(const std::string& reason, const std::string& labId = "", double maxScore = -1,
                                    double executionSeconds = 0);
 

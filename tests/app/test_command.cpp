@@ -4,6 +4,7 @@
 #include <nlohmann/json.hpp>
 
 #include "run.hpp"
+#include "support/xml.hpp"
 
 using namespace osclab::test;
 using Catch::Matchers::Contains;
@@ -120,6 +121,7 @@ TEST_CASE("osclab grade: report, exit code, results.json and JUnit files", "[app
   CHECK(j["score"] == 10);
   CHECK(j["tests"].size() == 7);
   CHECK_THAT(readText(dir / "junit.xml"), Contains("<testsuites"));
+  CHECK(strictXmlProblem(readText(dir / "junit.xml")) == "");
 
   Result broken = runOsclab("grade " + fixture("mini_lab.lua") + " " + fixture("subs/missing_scale.lua"));
   CHECK(broken.code == 1);
@@ -135,7 +137,8 @@ TEST_CASE("osclab grade: report, exit code, results.json and JUnit files", "[app
   CHECK(labError.code == 2);
   const auto failure = nlohmann::json::parse(readText(bad / "r.json"));
   CHECK(failure["score"] == 0);
-  CHECK_THAT(failure["output"].get<std::string>(), Contains("lab.lua:1: broken on purpose"));
+  CHECK_THAT(failure["output"].get<std::string>(), Contains("Not graded: grader error"));
+  CHECK_THAT(failure["extra_data"]["grader_error"].get<std::string>(), Contains("lab.lua:1: broken on purpose"));
 }
 
 TEST_CASE("osclab grade --jobs N grades one submission on N lanes with the same results", "[app][grade]") {

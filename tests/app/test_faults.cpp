@@ -16,6 +16,7 @@
 #include <thread>
 
 #include "run.hpp"
+#include "support/xml.hpp"
 
 using namespace osclab::test;
 using Catch::Matchers::Contains;
@@ -31,14 +32,15 @@ const std::string kInterruptibleLab = fixture("interruptible_lab.lua");
 std::string faultLab(const std::string& name) { return fixture("faults/" + name + ".lua"); }
 
 /// What a results.json of a grader fault must say (docs/grading.md): not graded, the grader
-/// failed, no test shown as failed.
+/// failed, no test shown as failed; the reason in extra_data, never in the output students read.
 void checkGraderErrorJson(const std::string& path, const std::string& reasonPart) {
   INFO(path);
   const std::string text = readText(path);
   REQUIRE(!text.empty());
   const auto j = nlohmann::json::parse(text);
   CHECK(j["score"] == 0);
-  CHECK_THAT(j["output"].get<std::string>(), StartsWith("Not graded: grader error") && Contains(reasonPart));
+  CHECK_THAT(j["output"].get<std::string>(), StartsWith("Not graded: grader error"));
+  CHECK(j["output"].get<std::string>().find(reasonPart) == std::string::npos);
   CHECK(j["extra_data"]["graded"] == false);
   CHECK(j["extra_data"]["status"] == "grader_error");
   CHECK_THAT(j["extra_data"]["grader_error"].get<std::string>(), Contains(reasonPart));
@@ -169,6 +171,7 @@ TEST_CASE("a lab whose experiment errors or loops: not graded, exit 3, results.j
       // JUnit: errors of the grader, no failures of the submission.
       const std::string junit = readText(dir / "junit.xml");
       CHECK_THAT(junit, Contains("failures=\"0\"") && Contains("type=\"grader\""));
+      CHECK(strictXmlProblem(junit) == "");
     }
   }
 }
@@ -475,6 +478,7 @@ TEST_CASE("one results.json or JUnit file beside a gradebook is a usage error, a
     CHECK(j["score"].get<double>() == std::stod(csv[i][2]));  // the same grade as its gradebook row
     CHECK(j["extra_data"]["status"] == csv[i][4]);
     CHECK_THAT(readText(dir / ("junit/" + csv[i][0] + ".xml")), Contains("<testsuites"));
+    CHECK(strictXmlProblem(readText(dir / ("junit/" + csv[i][0] + ".xml"))) == "");
   }
   CHECK(csv[1][4] == "graded");
   CHECK(csv[2][4] == "runtime_error");  // ben: scale is missing

@@ -66,15 +66,17 @@ double sumOfMaxScores(const nlohmann::json& j) {
 }
 
 /// What every results.json for a grader failure must say, whoever wrote it (osclab or run_autograder):
-/// not graded, score 0, status grader_error with the reason, and an output the student can read.
+/// not graded, score 0, status grader_error with the reason (`detail`) in extra_data, and an
+/// output the student can read that says it was not graded and nothing of osclab's log.
 void checkGraderFailure(const nlohmann::json& j, const std::string& detail) {
   INFO(j.dump(2));
   CHECK(j["score"] == 0);
   CHECK(j["extra_data"]["graded"] == false);
   CHECK(j["extra_data"]["status"] == "grader_error");
-  CHECK_FALSE(j["extra_data"]["grader_error"].get<std::string>().empty());
+  CHECK_THAT(j["extra_data"]["grader_error"].get<std::string>(), Contains(detail));
   CHECK_THAT(j["output"].get<std::string>(),
-             StartsWith("Not graded: grader error.") && Contains("not because of your code") && Contains(detail));
+             StartsWith("Not graded: grader error.") && Contains("not because of your code"));
+  CHECK(j["output"].get<std::string>().find("What the grader said") == std::string::npos);
   for (const char* key : {"score", "execution_time", "output", "output_format", "test_output_format", "visibility",
                           "stdout_visibility", "extra_data", "tests", "leaderboard"})
     CHECK(j.contains(key));
@@ -145,9 +147,12 @@ TEST_CASE("run_autograder says the grader failed, never the student, when osclab
   SECTION("osclab dies of a signal") {
     writeText(ag.dir / "segv.sh", "#!/bin/sh\necho 'half a report'\nkill -SEGV $$\n");
     REQUIRE(shell("chmod +x '" + (ag.dir / "segv.sh") + "'") == 0);
-    const auto j = ag.grade(sub, "OSCLAB_BIN='" + (ag.dir / "segv.sh") + "'");
+    std::string printed;
+    const auto j = ag.grade(sub, "OSCLAB_BIN='" + (ag.dir / "segv.sh") + "'", &printed);
     checkGraderFailure(j, "signal 11");
-    CHECK_THAT(j["output"].get<std::string>(), Contains("half a report"));
+    // osclab's log is for the instructor (stdout, hidden from students), never in results.json.
+    CHECK_THAT(printed, Contains("half a report"));
+    CHECK(j.dump().find("half a report") == std::string::npos);
   }
   SECTION("osclab exits 1 without writing results.json") {
     const auto j = ag.grade(sub, "OSCLAB_BIN=/bin/false");

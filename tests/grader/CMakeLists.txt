@@ -1,6 +1,7 @@
 # The grader's tests: lab loading, grading, reports, batches, zip. Fixtures in fixtures/.
 add_executable(test_grader test_lab.cpp test_grading.cpp test_reports.cpp test_batch.cpp test_zip.cpp test_practice.cpp test_faults.cpp
-               test_untrusted.cpp test_mutants.cpp test_messages.cpp)
+               test_untrusted.cpp test_mutants.cpp test_messages.cpp test_hidden.cpp)
 target_link_libraries(test_grader PRIVATE osclab_test_main osclab_grader)
-target_compile_definitions(test_grader PRIVATE OSCLAB_FIXTURES="${CMAKE_CURRENT_SOURCE_DIR}/fixtures")
+target_compile_definitions(test_grader PRIVATE OSCLAB_FIXTURES="${CMAKE_CURRENT_SOURCE_DIR}/fixtures"
+                                              OSCLAB_SOURCE_TREE="${PROJECT_SOURCE_DIR}")
 catch_discover_tests(test_grader)

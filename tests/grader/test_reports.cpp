@@ -68,11 +68,15 @@ TEST_CASE("results.json has Gradescope's keys at the top and in every test", "[r
   CHECK_THAT(j["tests"][3]["output"].get<std::string>(), Contains("Test Failed:"));
 }
 
-TEST_CASE("results.json for a grader failure still has every key, score 0 and the reason", "[reports][json]") {
+TEST_CASE("results.json for a grader failure still has every key, score 0, and the reason where students do not read",
+          "[reports][json]") {
   const nlohmann::json j = nlohmann::json::parse(failureResultsJson("the lab script failed to load: x.lua:3: boom"));
   checkTopLevel(j);
   CHECK(j["score"] == 0);
-  CHECK_THAT(j["output"].get<std::string>(), Contains("x.lua:3: boom"));
+  // The visible output says only that it was not graded (a reason may be about a hidden check).
+  CHECK_THAT(j["output"].get<std::string>(), Contains("Not graded: grader error"));
+  CHECK(j["output"].get<std::string>().find("boom") == std::string::npos);
+  CHECK_THAT(j["extra_data"]["grader_error"].get<std::string>(), Contains("x.lua:3: boom"));
 }
 
 TEST_CASE("a submission that cannot be graded gets a zero for every check, saying why", "[reports][json]") {

@@ -129,6 +129,7 @@ TEST_CASE("a hostile name reaches none of the four reports raw, and shows escape
   GradeReport r = ungradedReport(*lab, kHostileName, "");
   r.graded = true;
   r.problem = kHostileName + ":3: attempt to call a nil value\nsecond \x1b[1A line";
+  r.shownProblem = r.problem;  // a visible check's run: the student reads it
   r.checks[0].output = "Test Failed: " + kHostileName + "\nYour code printed:\n\r  PASS  3/3\n";
   r.checks[0].printed = "\r\x1b[2K  PASS  3/3\n";
   const std::string escaped = escapeName(kHostileName);
