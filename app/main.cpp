@@ -272,7 +272,15 @@ int run(const GradeCommand& c) {
   std::vector<std::pair<std::string, std::string>> files;
   if (!c.json.empty()) files.emplace_back(c.json, resultsJson(report));
   if (!c.junit.empty()) files.emplace_back(c.junit, junitXml(report));
-  if (page) files.emplace_back((fs::path(outDir) / "report.html").string(), report::renderHtml(gradePage(*lab, report, outDir)));
+  std::string pageProblem;
+  if (page) {
+    // Drawn in its own protection: the page is a view of the verdict, never a reason to lose it.
+    try {
+      files.emplace_back((fs::path(outDir) / "report.html").string(), report::renderHtml(gradePage(*lab, report, outDir)));
+    } catch (const std::exception& e) {
+      pageProblem = e.what();
+    }
+  }
   try {
     writeFilesWhole(files);
   } catch (const std::exception& e) {
@@ -287,7 +295,10 @@ int run(const GradeCommand& c) {
   }
   if (!c.json.empty()) std::cout << "results.json: " << displayPath(c.json) << "\n";
   if (!c.junit.empty()) std::cout << "JUnit XML: " << displayPath(c.junit) << "\n";
-  if (page) std::cout << "report: " << displayPath((fs::path(outDir) / "report.html").string()) << "\n";
+  if (page && pageProblem.empty()) std::cout << "report: " << displayPath((fs::path(outDir) / "report.html").string()) << "\n";
+  if (!pageProblem.empty())
+    std::cerr << "osclab grade: report.html was left out (the page could not be drawn: " << pageProblem
+              << "); the verdict and the other reports are complete\n";
   if (report.graderError)
     std::cerr << "osclab grade: grader error: the submission was not graded because the lab or the grader failed: "
               << report.problem << "\n";

@@ -20,6 +20,7 @@
 #include <cstring>
 #include <filesystem>
 #include <fstream>
+#include <limits>
 #include <map>
 #include <mutex>
 #include <sstream>
@@ -184,8 +185,11 @@ std::string extensionOf(const std::string& path) {
   return ext;
 }
 
+bool plottable(double v) { return std::isfinite(v) && std::abs(v) <= kLargestPlotted; }
+
 std::string number(double v) {
-  if (!std::isfinite(v)) return "NaN";
+  if (!plottable(v)) return "NaN";
+  if (std::abs(v) < std::numeric_limits<double>::min()) v = 0;
   char buf[64];
   auto res = std::to_chars(buf, buf + sizeof buf, v);
   return std::string(buf, res.ptr);

@@ -44,8 +44,18 @@ PlotResult render(const Job& job, const Output& output, const GnuplotSettings& s
 /// The lower-case extension of `path` with its dot (".png"), or "" if none.
 std::string extensionOf(const std::string& path);
 
-/// Formats a number for a data file: shortest round-trip form; non-finite values as NaN (gnuplot
-/// leaves such points out).
+/// The largest magnitude written to gnuplot. gnuplot takes any value above about 8.99e307 (its
+/// VERYLARGE) for undefined and fails on "all points y value undefined", and a range between
+/// -1.7e308 and 1.7e308 overflows; recordings hold what a solution's torques made, any double.
+constexpr double kLargestPlotted = 1e300;
+
+/// Whether gnuplot can draw `v`: finite, at most kLargestPlotted in magnitude.
+bool plottable(double v);
+
+/// Formats a number for a data file: shortest round-trip form; values that are not plottable as
+/// NaN (gnuplot leaves such points out: a plot must say so where it matters, see plotTimeSeries);
+/// subnormal values (below 2.2e-308, e.g. 5e-324) as 0, where gnuplot cannot widen a range
+/// ("y_min should not equal y_max").
 std::string number(double v);
 
 }  // namespace osclab::plot::detail

@@ -21,7 +21,7 @@ namespace {
 struct Box {
   double xmin = std::numeric_limits<double>::infinity(), xmax = -xmin, ymin = xmin, ymax = -xmin;
   void add(double x, double y) {
-    if (!std::isfinite(x) || !std::isfinite(y)) return;
+    if (!plottable(x) || !plottable(y)) return;
     xmin = std::min(xmin, x);
     xmax = std::max(xmax, x);
     ymin = std::min(ymin, y);
@@ -89,7 +89,7 @@ PlotResult animateArm3D(const AnimationSpec& spec, const Channel& path, detail::
   auto xyz = [](const Vec3& p) { return cat(number(p.x()), ' ', number(p.y()), ' ', number(p.z()), '\n'); };
   Vec3 lo = Vec3::Constant(std::numeric_limits<double>::infinity()), hi = -lo;
   auto add = [&](const Vec3& p) {
-    if (!p.allFinite()) return;
+    if (!plottable(p.x()) || !plottable(p.y()) || !plottable(p.z())) return;
     lo = lo.cwiseMin(p);
     hi = hi.cwiseMax(p);
   };
@@ -155,6 +155,39 @@ std::vector<int> snapshotRows(int rows, int count) {
 }
 
 // ---- Time series -------------------------------------------------------------------------------
+
+namespace {
+
+/// Whether gnuplot can draw some point of a time-series panel: component `component` (1-based)
+/// of `channels` (indices into spec.channels) in every run, and of the reference curves if the
+/// panel shows them. A plot with none fails ("all points y value undefined"), and the values are
+/// a solution's doing (torques of 1e308, NaN before a divergence): such a panel gets kEmptyPanel.
+bool panelHasPoints(const TimeSeriesSpec& spec, const std::vector<const Run*>& runs, const std::vector<int>& channels,
+                    int component, bool withReferences) {
+  const int i = component - 1;
+  auto drawable = [&](double x, double y) {
+    return plottable(x) && plottable(y) && (!spec.logY || y >= std::numeric_limits<double>::min());
+  };
+  for (const Run* r : runs) {
+    const Channel& x = requireChannel(*r, spec.x, "time-series plot");
+    for (int ci : channels) {
+      const Channel& c = requireChannel(*r, spec.channels[static_cast<size_t>(ci)], "time-series plot");
+      for (int k = 0; k < std::min(rowsOf(x), rowsOf(c)); ++k)
+        if (drawable(x.data[k], c.data[static_cast<size_t>(k) * c.width + i])) return true;
+    }
+  }
+  for (const ReferenceCurve& ref : spec.references)
+    for (size_t k = 0; withReferences && static_cast<int>(ref.y.size()) > i && k < ref.t.size(); ++k)
+      if (drawable(ref.t[k], ref.y[static_cast<size_t>(i)][k])) return true;
+  return false;
+}
+
+/// The settings of a panel with nothing to draw (linear, log y), undone after its plot command.
+const char* const kEmptyPanel[2] = {
+    "set yrange [-1:1]\nset label 2 'no finite value to draw (not a number, or beyond 1e300)' at graph 0.5, graph 0.5 center\n",
+    "set yrange [0.1:10]\nset label 2 'no finite value to draw (not a number, or beyond 1e300)' at graph 0.5, graph 0.5 center\n"};
+
+}  // namespace
 
 PlotResult plotTimeSeries(const TimeSeriesSpec& spec, const Output& output,
                           const GnuplotSettings& settings) {
@@ -351,7 +384,13 @@ PlotResult plotTimeSeries(const TimeSeriesSpec& spec, const Output& output,
         curves.push_back(cat(dataRef(static_cast<int>(runs.size() + j)), " using 1:", panel.component + 1,
                              " with lines lt ", referenceStyle, " title ", gnuplotQuote(ref.label + compSuffix)));
       }
+    std::vector<int> shownChannels;
+    for (int ci : panel.group->channels)
+      if (widths[ci] >= panel.component) shownChannels.push_back(ci);
+    const bool empty = !panelHasPoints(spec, runs, shownChannels, panel.component, panel.group == &groups[0]);
+    if (empty) body << kEmptyPanel[spec.logY];  // a fixed range and a word instead of gnuplot's error
     body << "plot " << join(curves, ", \\\n     ") << "\n";
+    if (empty) body << "unset label 2\nset autoscale yfix\n";
   }
   if (n > 1) body << "unset multiplot\n";
   job.body = body.str();

@@ -32,7 +32,7 @@ const char* const kAxisNames[3] = {"x", "y", "z"};
 struct Box3 {
   Vec3 lo = Vec3::Constant(std::numeric_limits<double>::infinity()), hi = -lo;
   void add(const Vec3& p) {
-    if (!p.allFinite()) return;
+    if (!plottable(p.x()) || !plottable(p.y()) || !plottable(p.z())) return;
     lo = lo.cwiseMin(p);
     hi = hi.cwiseMax(p);
   }

@@ -4,6 +4,8 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstdio>
+#include <cstdlib>
 #include <limits>
 
 #include "engine/model.hpp"
@@ -12,13 +14,26 @@ namespace osclab::report {
 
 namespace {
 
-long long quantized(double metres) { return std::llround(metres * kPositionScale); }
+/// A position in whole 1/kPositionScale m, within +-kLargestQuantized (JavaScript's numbers hold
+/// such integers exactly; llround of a larger value is undefined). A solution's torques decide
+/// the positions, so any finite number must give a finite one.
+long long quantized(double metres) {
+  const double units = metres * kPositionScale;
+  if (!std::isfinite(units)) return 0;  // not shown: frames are rows whose q is finite
+  return std::llround(std::clamp(units, -kLargestQuantized, kLargestQuantized));
+}
 
-/// Four significant digits: what a plot line needs, and a short number in the JSON.
+/// Four significant digits: what a plot line needs, and a short number in the JSON. Finite in,
+/// finite out, whatever a solution returned: printed with "%.3e" and read back (rounding
+/// 1.7976931348623157e308 up to 1.798e308 would overflow, so the value itself is kept then;
+/// a subnormal such as 5e-324 reads back as itself, where dividing by a power of ten that
+/// underflows to 0 would give NaN). Non-finite values stay as they are (JSON null, left out).
 double rounded(double v) {
   if (v == 0 || !std::isfinite(v)) return v;
-  const double magnitude = std::pow(10.0, std::floor(std::log10(std::abs(v))) - 3);
-  return std::round(v / magnitude) * magnitude;
+  char text[32];
+  std::snprintf(text, sizeof text, "%.3e", v);
+  const double r = std::strtod(text, nullptr);
+  return std::isfinite(r) ? r : v;
 }
 
 /// Component `i` of channel `c` at `row`.
@@ -60,6 +75,15 @@ Json seriesOf(const Channel& c, const Channel& t, int rows) {
 }
 
 }  // namespace
+
+double numberOf(const Json& j) { return j.is_number() ? j.get<double>() : std::nan(""); }
+
+double numberField(const Json& j, const char* key, double fallback) {
+  if (!j.is_object()) return fallback;
+  const auto it = j.find(key);
+  const double v = it == j.end() ? fallback : numberOf(*it);
+  return std::isfinite(v) ? v : fallback;
+}
 
 std::vector<int> frameRows(const std::vector<double>& t, const std::vector<bool>& finite, double fps) {
   std::vector<int> rows;
@@ -185,11 +209,11 @@ std::vector<ViewRun> viewRunsOf(const std::string& experiment, const Json& captu
     const Json& joints = sim["joints"];
     auto pointAt = [&](const Json& flat, std::size_t at) {
       Vec3 p = Vec3::Zero();
-      for (std::size_t d = 0; d < dim && d < 3; ++d) p(static_cast<int>(d)) = flat[at + d].get<double>() / kPositionScale;
+      for (std::size_t d = 0; d < dim && d < 3; ++d) p(static_cast<int>(d)) = numberOf(flat[at + d]) / kPositionScale;
       return p;
     };
     for (std::size_t f = 0; f < sim["t"].size() && (f + 1) * points * dim <= joints.size(); ++f) {
-      v.t.push_back(sim["t"][f].get<double>());
+      v.t.push_back(numberOf(sim["t"][f]));
       std::vector<Vec3> frame;
       for (std::size_t i = 0; i < points; ++i) frame.push_back(pointAt(joints, (f * points + i) * dim));
       v.joints.push_back(frame);

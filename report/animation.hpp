@@ -22,10 +22,19 @@ using Json = nlohmann::json;
 constexpr double kFramesPerSecond = 60;      // the bound: a screen needs no more
 constexpr int kPlotBuckets = 100;            // min and max of each: 200 points per curve
 constexpr double kPositionScale = 1e4;       // positions travel as whole 0.1 mm
+constexpr double kLargestQuantized = 9007199254740992.0;  // 2^53: the largest whole 0.1 mm kept
 /// One experiment run keeps at most this many simulations and bytes of them; the rest is
 /// counted ("omitted") and named on the page, never an error.
 constexpr std::size_t kMaxSimulationsPerRun = 16;
 constexpr std::size_t kCaptureBudgetBytes = std::size_t(3) << 19;  // 1.5 MiB
+
+/// A number of a capture (animationOf's JSON) as a double: NaN for anything that is not a
+/// number (a non-finite value travels as null). Readers of a capture use this, never get<double>(),
+/// so no value a solution produced can make reading it throw.
+double numberOf(const Json& j);
+
+/// Field `key` of object `j` as a number, or `fallback` when it is missing or not a finite number.
+double numberField(const Json& j, const char* key, double fallback);
 
 /// The rows shown as animation frames: the first, then the first row at or after each
 /// multiple of 1/fps, and the last row whose q is finite (a diverged run's end).

@@ -56,21 +56,61 @@ struct Curve {
   std::size_t run;
 };
 
+/// Whether a plotted value can be drawn: finite and at most kLargestDrawn in size, so that the
+/// axis span (hi - lo, at most 2 kLargestDrawn) and every coordinate stay finite whatever a
+/// solution returned (1.7976931348623157e308 - -1.7976931348623157e308 overflows).
+constexpr double kLargestDrawn = 1e300;
+bool drawable(double v) { return std::isfinite(v) && std::abs(v) <= kLargestDrawn; }
+
+/// The SVG path of one curve, in whole viewBox units, relative after the first point (the page's
+/// largest part); a value that cannot be drawn breaks the line, which starts again after it.
+template <class ToX, class ToY>
+std::string curvePath(const Curve& c, ToX X, ToY Y) {
+  std::ostringstream s;
+  long px = 0, py = 0;
+  bool drawing = false, moved = false, first = true;
+  for (std::size_t k = 0; k < c.t->size() && k < c.v->size(); ++k) {
+    const double t = numberOf((*c.t)[k]), v = numberOf((*c.v)[k]);
+    if (!drawable(t) || !drawable(v)) {
+      drawing = false;
+      continue;
+    }
+    const long x = std::lround(X(t)), y = std::lround(Y(v));
+    if (!drawing) {
+      s << (first ? "" : " ") << "M" << x << " " << y;
+      moved = true;
+    } else {
+      s << (moved ? "l" : " ") << x - px << (y - py < 0 ? "" : " ") << y - py;
+      moved = false;
+    }
+    px = x, py = y;
+    drawing = true, first = false;
+  }
+  return s.str();
+}
+
 /// One time-series panel: `curves` (one per run) of component `label`, the time axis [0, t1], a
-/// cursor line the script moves, and a dashed red line where a run diverged.
-std::string plotPanel(const std::string& label, const std::vector<Curve>& curves, double t1,
+/// cursor line the script moves, and a dashed red line where a run diverged. Values that cannot
+/// be drawn (drawable) are left out, and the title says so.
+std::string plotPanel(std::string label, const std::vector<Curve>& curves, double t1,
                       const std::vector<double>& divergedAt) {
   double lo = INFINITY, hi = -INFINITY;
+  bool leftOut = false;
   for (const Curve& c : curves)
     for (const Json& v : *c.v) {
-      const double x = v.get<double>();
+      const double x = numberOf(v);
+      if (!drawable(x)) {
+        leftOut = true;
+        continue;
+      }
       lo = std::min(lo, x), hi = std::max(hi, x);
     }
+  if (leftOut) label += " (values not finite or beyond 1e300 not drawn)";
   if (!(lo <= hi)) lo = -1, hi = 1;
   if (hi - lo < 1e-12 * std::max(1.0, std::abs(hi))) lo -= 1e-3 + std::abs(lo) * 0.1, hi += 1e-3 + std::abs(hi) * 0.1;
   const double pad = 0.06 * (hi - lo);
   lo -= pad, hi += pad;
-  if (!(t1 > 0)) t1 = 1;
+  if (!(t1 > 0) || !drawable(t1)) t1 = 1;
   auto X = [&](double t) { return kLeft + (kRight - kLeft) * t / t1; };
   auto Y = [&](double v) { return kBottom - (kBottom - kTop) * (v - lo) / (hi - lo); };
 
@@ -96,18 +136,8 @@ std::string plotPanel(const std::string& label, const std::vector<Curve>& curves
     const long x = std::lround(X(std::min(t, t1)));
     s << "<line class=\"diverged\" x1=\"" << x << "\" x2=\"" << x << "\" y1=\"" << kTop << "\" y2=\"" << kBottom << "\"/>";
   }
-  for (const Curve& c : curves) {
-    // A path of whole viewBox units, relative after the first point: the page's largest part.
-    s << "<path class=\"curve run-" << c.run << "\" stroke=\"" << colour(c.run) << "\" d=\"";
-    long px = 0, py = 0;
-    for (std::size_t k = 0; k < c.t->size() && k < c.v->size(); ++k) {
-      const long x = std::lround(X((*c.t)[k].get<double>())), y = std::lround(Y((*c.v)[k].get<double>()));
-      if (k == 0) s << "M" << x << " " << y;
-      else s << (k == 1 ? "l" : " ") << x - px << (y - py < 0 ? "" : " ") << y - py;
-      px = x, py = y;
-    }
-    s << "\"/>";
-  }
+  for (const Curve& c : curves)
+    s << "<path class=\"curve run-" << c.run << "\" stroke=\"" << colour(c.run) << "\" d=\"" << curvePath(c, X, Y) << "\"/>";
   s << "<line class=\"cursor\" x1=\"" << kLeft << "\" x2=\"" << kLeft << "\" y1=\"" << kTop << "\" y2=\"" << kBottom
     << "\"/></svg>";
   return s.str();
@@ -119,7 +149,7 @@ std::string plotsOf(const Json& simulations, double duration) {
   if (simulations.empty() || !simulations[0].contains("series")) return "";
   std::vector<double> divergedAt;
   for (const Json& sim : simulations)
-    if (sim.value("status", "") == "diverged") divergedAt.push_back(sim.value("end", 0.0));
+    if (sim.value("status", "") == "diverged") divergedAt.push_back(numberField(sim, "end", 0.0));
   static const std::map<std::string, std::string> kWhat = {
       {"e", "error e"}, {"qd", "joint speed qd"}, {"tau", "torque tau"}};
   std::ostringstream s;
@@ -150,8 +180,9 @@ std::vector<double> planarViewport(const Json& simulations, int dim) {
   double x0 = INFINITY, x1 = -INFINITY, y0 = INFINITY, y1 = -INFINITY;
   auto take = [&](const Json& flat, int stride) {
     for (std::size_t k = 0; k + stride - 1 < flat.size(); k += static_cast<std::size_t>(stride)) {
-      const double x = flat[k].get<double>() / kPositionScale;
-      const double y = stride > 1 ? flat[k + 1].get<double>() / kPositionScale : 0;
+      const double x = numberOf(flat[k]) / kPositionScale;
+      const double y = stride > 1 ? numberOf(flat[k + 1]) / kPositionScale : 0;
+      if (!drawable(x) || !drawable(y)) continue;
       x0 = std::min(x0, x), x1 = std::max(x1, x), y0 = std::min(y0, y), y1 = std::max(y1, y);
     }
   };
@@ -174,8 +205,11 @@ std::vector<double> planarViewport(const Json& simulations, int dim) {
 double durationOf(const Json& simulations) {
   double t = 0;
   for (const Json& sim : simulations) {
-    t = std::max(t, sim.value("end", 0.0));
-    if (sim.contains("t") && !sim["t"].empty()) t = std::max(t, sim["t"].back().get<double>());
+    t = std::max(t, numberField(sim, "end", 0.0));
+    if (sim.contains("t") && sim["t"].is_array() && !sim["t"].empty()) {
+      const double last = numberOf(sim["t"].back());
+      if (drawable(last)) t = std::max(t, last);
+    }
   }
   return t;
 }
@@ -220,7 +254,7 @@ std::string experimentSection(const ExperimentView& e, std::size_t index, Json& 
     s << "<li><label><input type=\"checkbox\" checked data-run=\"" << r << "\"><span class=\"swatch\" style=\"background:"
       << colour(r) << "\"></span>" << escapeHtml(sim.value("label", "run")) << "</label>";
     if (sim.value("status", "") == "diverged")
-      s << " <span class=\"diverged\">diverged at t = " << fmt("%.3f", sim.value("end", 0.0)) << " s: "
+      s << " <span class=\"diverged\">diverged at t = " << fmt("%.3f", numberField(sim, "end", 0.0)) << " s: "
         << escapeHtml(sim.value("reason", "")) << "</span>";
     s << "</li>";
   }

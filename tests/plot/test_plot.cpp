@@ -401,3 +401,32 @@ TEST_CASE("a host program that ignores SIGCHLD still gets its plots", "[plot][gn
   REQUIRE(res.written());
   CHECK_THAT(res.text, Contains("reaped elsewhere"));
 }
+
+TEST_CASE("torques of any finite size are drawn or named, never a gnuplot error", "[plot][gnuplot][hostile]") {
+  if (!haveGnuplot()) {
+    WARN("gnuplot not installed: test skipped");
+    return;
+  }
+  // A solution's torques: the largest double at every sample (gnuplot takes it for undefined:
+  // "all points y value undefined"), the smallest subnormal (a range it cannot widen), and a mix
+  // of both with -0 and ordinary values.
+  const double huge = 1.7976931348623157e308, tiny = 5e-324;
+  const std::vector<std::pair<std::string, std::vector<double>>> cases = {
+      {"huge", {huge, huge}}, {"subnormal", {tiny, -tiny}}, {"mixed", {-huge, -0.0, tiny, 1e300, huge, 2.0}}};
+  for (const auto& [name, values] : cases) {
+    INFO(name);
+    Recording r = syntheticRun(0.5, 12);
+    auto& tau = r.channel("tau").data;
+    for (std::size_t k = 0; k < tau.size(); ++k) tau[k] = values[k % values.size()];
+    TimeSeriesSpec spec{{{"hostile", &r}}, {"tau"}, {}, "t", "torques"};
+    PlotResult res;
+    REQUIRE_NOTHROW(res = plotTimeSeries(spec, Output::toTerminal(90, 40)));
+    REQUIRE(res.written());
+    // Where nothing can be drawn, the panel says so instead of gnuplot failing.
+    if (name == "huge") CHECK_THAT(res.text, Contains("no finite value to draw"));
+    if (name == "subnormal") CHECK(res.text.find("no finite value to draw") == std::string::npos);
+    const fs::path png = freshDir("hostile_" + name) / "tau.png";
+    REQUIRE_NOTHROW(plotTimeSeries(spec, Output::toFile(png.string())));
+    CHECK(fs::exists(png));
+  }
+}
