@@ -13,6 +13,7 @@
 #include <iostream>
 #include <sstream>
 
+#include "engine/recording.hpp"
 #include "grader/interrupt.hpp"
 #include "grader/runner.hpp"
 #include "grader/untrusted.hpp"
@@ -42,6 +43,20 @@ std::string indent(const std::string& text, const std::string& p) {
   std::string line;
   while (std::getline(in, line)) out += p + line + "\n";
   return out;
+}
+
+// A note under the table as the terminal shows it: escaped (escapeText: no control character, no
+// bidirectional override can move or reorder a line), its first line at the notes' column and
+// every further line below it, deeper (4): a student's error or event detail spread over lines
+// never starts a line at the verdicts' column (2) or the score's (0).
+std::string noteLines(const std::string& note) {
+  const std::string text = escapeText(note);
+  std::string out = "  ";
+  for (char c : text) {
+    out += c;
+    if (c == '\n') out += "    ";
+  }
+  return out + "\n";
 }
 
 // A reason without the lab's traceback, unless asked for (--verbose).
@@ -260,11 +275,13 @@ int practiceRun(const Lab& lab, const PracticeOptions& options, std::ostream& ou
       if (r.graderFault()) labFailed = true;
     }
     if (!r.printed.empty())
-      notes.push_back(ex.name + ": your code printed:\n" + indent(r.printed.substr(0, 1500), "  "));
+      notes.push_back(ex.name + ": your code printed:\n" + r.printed.substr(0, 1500));
     rows.push_back(std::move(row));
     page.experiments.push_back(report::ExperimentView{ex.name, ex.task, r.ok ? "" : (r.kind.empty() ? "" : r.kind + ": ") + r.error,
                                                       r.animation});
   }
+  for (auto& row : rows)
+    for (std::string& cell : row) cell = escapeName(cell);  // one line each, whatever a label holds
   page.table = rows;
   std::vector<std::size_t> width(rows[0].size(), 0);
   for (const auto& row : rows)
@@ -311,10 +328,10 @@ int practiceRun(const Lab& lab, const PracticeOptions& options, std::ostream& ou
       for (const std::string& c : f.checks) note += " '" + c + "'" + (&c == &f.checks.back() ? "" : ",");
     }
     if (!f.traceback.empty()) note += options.verbose ? "\n" + f.traceback : "\n(osclab ... --verbose shows the lab's traceback)";
-    out << "\n" << indent(note, "  ");
+    out << "\n" << noteLines(note);
     page.notes.push_back(note);
   }
-  for (const std::string& n : notes) out << "\n" << indent(n, "  ");
+  for (const std::string& n : notes) out << "\n" << noteLines(n);
   page.notes.insert(page.notes.end(), notes.begin(), notes.end());
 
   // The lab's own summary lines.
@@ -375,7 +392,7 @@ int practiceRun(const Lab& lab, const PracticeOptions& options, std::ostream& ou
       notGradedPoints += v.maxScore;
       out << "  " << yellow << "----" << off << "  " << pad("-/" + fmtPoints(v.maxScore), 7) << c.name << "\n"
           << indent(runFailed ? "not graded: run '" + k.name + "' failed in the lab's or the grader's code (above)"
-                              : "not graded: grader error: " + firstLine(v.graderReason, options.verbose),
+                              : escapeText("not graded: grader error: " + firstLine(v.graderReason, options.verbose)),
                     "        ");
       page.checks.push_back({"----", "-/" + fmtPoints(v.maxScore), c.name, "not graded: grader error: " + v.graderReason});
       continue;
@@ -392,7 +409,7 @@ int practiceRun(const Lab& lab, const PracticeOptions& options, std::ostream& ou
                         "' stopped with the error above",
                     "        ");
     else if (!v.passed && !v.output.empty())
-      out << indent(v.output, "        ");
+      out << indent(escapeText(v.output), "        ");
     page.checks.push_back({v.passed ? "PASS" : partial ? "PART" : "FAIL", pts, c.name, v.passed ? "" : v.output});
   }
   if (hiddenCount)
@@ -421,8 +438,15 @@ int practiceRun(const Lab& lab, const PracticeOptions& options, std::ostream& ou
   std::sort(page.files.begin(), page.files.end());
   bool reportFailed = false;
   if (options.report) {
+    std::string html;
+    try {  // drawn in its own protection: a page that cannot be drawn is left out, never the verdict
+      html = report::renderHtml(page);
+    } catch (const std::exception& e) {
+      err << "osclab: report.html was left out (the page could not be drawn: " << e.what() << ")\n";
+    }
+    const std::string path = (fs::path(outDir) / "report.html").string();
     try {
-      written.push_back(displayPath(report::writeReport(outDir, page)));
+      if (!html.empty()) writeFileAtomically(path, html), written.push_back(displayPath(path));
     } catch (const std::exception& e) {
       err << "osclab: grader error: the report could not be written: " << e.what() << "\n";
       reportFailed = true;

@@ -22,6 +22,11 @@ bool invisibleFormatting(unsigned cp) {
          cp == 0x2028 || cp == 0x2029 || (cp >= 0x202a && cp <= 0x202e) || (cp >= 0x2066 && cp <= 0x2069);
 }
 
+// The two code points of valid UTF-8 that XML 1.0's Char production leaves out (#xFFFE and
+// #xFFFF; the surrogates D800..DFFF are not valid UTF-8 and are escaped byte by byte): kept raw,
+// one would make a JUnit file not well-formed.
+bool outsideXmlChar(unsigned cp) { return cp == 0xfffe || cp == 0xffff; }
+
 // The length of the valid UTF-8 sequence starting at s[i] (its code point in cp), or 0.
 int utf8Sequence(std::string_view s, std::size_t i, unsigned& cp) {
   const unsigned char c = static_cast<unsigned char>(s[i]);
@@ -56,7 +61,7 @@ std::string escape(std::string_view s, bool keepLines) {
       ++i;
       continue;
     }
-    if (invisibleFormatting(cp)) {
+    if (invisibleFormatting(cp) || outsideXmlChar(cp)) {
       std::snprintf(buf, sizeof buf, "\\u{%04x}", cp);
       out += buf;
     } else {

@@ -18,9 +18,11 @@ namespace osclab::grader {
 /// in a report: newlines and tabs kept; every other C0 control (CR, ESC, NUL, ...) and DEL,
 /// the C1 controls U+0080..U+009F, bytes that are not valid UTF-8, the bidirectional marks,
 /// embeddings, overrides and isolates (U+061C, U+200E, U+200F, U+202A..U+202E, U+2066..U+2069)
-/// and the line and paragraph separators U+2028, U+2029 are shown escaped (`\x1b`, `\u{202e}`),
-/// never interpreted: the text cannot move the cursor, erase or overwrite a line, or reorder
-/// what the grader shows. The result is valid UTF-8. Idempotent: escaping twice changes nothing
+/// the line and paragraph separators U+2028, U+2029, and U+FFFE, U+FFFF (outside XML 1.0's Char
+/// production) are shown escaped (`\x1b`, `\u{202e}`), never interpreted: the text cannot move
+/// the cursor, erase or overwrite a line, or reorder what the grader shows. The result is valid
+/// UTF-8 made only of characters XML 1.0 allows (tab and newline the only controls), so it may
+/// stand in a JUnit file as it is. Idempotent: escaping twice changes nothing
 /// (a backslash is kept as it is, so `\x1b` typed by a student reads the same as an ESC).
 std::string escapeText(std::string_view text);
 

@@ -7,7 +7,9 @@
 #include <algorithm>
 #include <cmath>
 #include <cstring>
+#include <iterator>
 #include <memory>
+#include <string_view>
 
 #include "engine/controllers/controllers.hpp"
 #include "engine/model.hpp"
@@ -285,11 +287,26 @@ int contextForwardDynamics(lua_State* L) {
 /// the lab's, outside the sandbox's limit).
 constexpr std::size_t kMaxEventKind = 64, kMaxEventDetail = 256, kMaxEvents = 10000;
 
+/// The kinds the engine reports itself (engine/simulation.cpp, the controllers), which the
+/// practice run and the labs read as the engine's word: a controller's ctx:report cannot use them
+/// (a student's detail would be shown as the engine's note).
+constexpr const char* kEngineEventKinds[] = {"singularity", "singularity_crossed", "saturation", "ik_failed"};
+
+bool engineEventKind(std::string_view kind) {
+  return std::any_of(std::begin(kEngineEventKinds), std::end(kEngineEventKinds),
+                     [&](const char* k) { return kind == k; });
+}
+
 int contextReport(lua_State* L) {
   const ControlContext* ctx;
   selfContext(L, &ctx);
   if (lua_type(L, 2) != LUA_TSTRING) typeError(L, 2, "string");
   if (!lua_isnoneornil(L, 3) && lua_type(L, 3) != LUA_TSTRING) typeError(L, 3, "string");
+  std::size_t kindBytes = 0;
+  const char* kind = lua_tolstring(L, 2, &kindBytes);
+  if (engineEventKind(std::string_view(kind, kindBytes)))
+    throw ArgError(2, cat("kind '", kind, "' is reserved for the engine's own events (singularity, "
+                          "singularity_crossed, saturation, ik_failed); report under another name"));
   if (ctx->events.size() >= kMaxEvents)
     throw LuaError(cat("ctx:report: more than ", kMaxEvents, " events in one run"));
   // Only the first bytes are copied, however long the strings are.

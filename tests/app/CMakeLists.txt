@@ -1,7 +1,7 @@
 # The `osclab` command's tests: they run the built executable and read what it prints and writes.
 find_package(nlohmann_json 3 REQUIRED)
 add_executable(test_app test_command.cpp test_new_lab.cpp test_gradescope.cpp test_setup_script.cpp test_front_end.cpp
-               test_faults.cpp test_untrusted.cpp test_mutants.cpp test_repl.cpp)
+               test_faults.cpp test_untrusted.cpp test_mutants.cpp test_repl.cpp test_hostile.cpp)
 target_link_libraries(test_app PRIVATE osclab_test_main nlohmann_json::nlohmann_json)
 # The front end (OSCLAB_EXE), the core, and what test_front_end.cpp needs to install them.
 target_compile_definitions(test_app PRIVATE
