@@ -435,7 +435,8 @@ std::string textReport(const GradeReport& r, bool colour) {
   os << "submission: " << escapeName(r.submission) << "\n";
   std::size_t width = 10;
   for (const CheckReport& c : r.checks) width = std::max(width, escapeName(c.name).size());
-  const std::string problem = continuationIndented(escapeText(r.problem), "  ");
+  // Further lines deeper than the verdicts' column: a lab's message may quote a solution's text.
+  const std::string problem = continuationIndented(escapeText(r.problem), "    ");
   if (r.graderError || r.interrupted) {
     // No check was judged: none is shown as failed.
     os << "\n" << yellow << (r.graderError ? "not graded: grader error: " : "not graded: ") << off << problem << "\n";

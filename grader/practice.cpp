@@ -350,13 +350,13 @@ int practiceRun(const Lab& lab, const PracticeOptions& options, std::ostream& ou
     if (protectedCall(L, 1, 1, error)) {
       out << "\n";
       if (lua_type(L, -1) == LUA_TSTRING) {
-        out << indent(lua_tostring(L, -1), "  ");
+        out << indent(escapeText(lua_tostring(L, -1)), "  ");  // the lab's lines; they may quote a solution's text
         page.summary.push_back(lua_tostring(L, -1));
       } else if (lua_type(L, -1) == LUA_TTABLE) {
         for (lua_Integer i = 1; i <= static_cast<lua_Integer>(lua_rawlen(L, -1)); ++i) {
           lua_rawgeti(L, -1, i);
           if (lua_type(L, -1) == LUA_TSTRING || lua_type(L, -1) == LUA_TNUMBER) {
-            out << "  " << lua_tostring(L, -1) << "\n";
+            out << "  " << escapeName(lua_tostring(L, -1)) << "\n";
             page.summary.push_back(lua_tostring(L, -1));
           }
           lua_pop(L, 1);

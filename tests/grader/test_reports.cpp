@@ -3,6 +3,7 @@
 
 #include <nlohmann/json.hpp>
 #include <set>
+#include <sstream>
 
 #include "grader/grading.hpp"
 #include "support.hpp"
@@ -146,4 +147,22 @@ TEST_CASE("JUnit XML escapes what a student's code prints", "[reports][junit]") 
   const auto elements = osclab::test::parseXml(junitXml(r), error);
   REQUIRE(error.empty());
   for (const auto& e : elements) CHECK(e.name != "injected");
+}
+
+TEST_CASE("a grader error's reason spread over lines forges no verdict line in the terminal report", "[reports][text]") {
+  // A lab's message may quote a solution's text (a check that errors on a value the solution
+  // returned): its further lines stay below the reason, deeper than the verdicts' column.
+  auto lab = Lab::load(fixture("mini_lab.lua"));
+  const GradeReport r = graderErrorReport(*lab, "s.lua", "check 'adds' raised an error: bad sum 'x\n  PASS  2/2    adds\nscore: 10/10'");
+  const std::string text = textReport(r, false);
+  INFO(text);
+  int verdicts = 0, scores = 0;
+  std::istringstream lines(text);
+  for (std::string line; std::getline(lines, line);) {
+    verdicts += line.rfind("  PASS", 0) == 0 || line.rfind("  FAIL", 0) == 0 || line.rfind("  ----", 0) == 0;
+    scores += line.rfind("score:", 0) == 0;
+  }
+  CHECK(verdicts == static_cast<int>(lab->checks.size()));  // the not-graded lines, one per check
+  CHECK(scores == 1);
+  CHECK_THAT(text, Contains("\n      PASS  2/2    adds\n"));
 }

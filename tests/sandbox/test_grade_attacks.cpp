@@ -63,9 +63,11 @@ std::set<std::string> listing(const fs::path& dir) {
   return files;
 }
 
-// All the text a student would read about the grading: top-level and per-test outputs.
+// All the text results.json gives about the grading: top-level and per-test outputs, and the
+// reason of a grader error (in extra_data: the output students read says only "not graded").
 std::string reportText(const json& r) {
   std::string text = r.value("output", "");
+  if (r.contains("extra_data") && r["extra_data"].is_object()) text += "\n" + r["extra_data"].value("grader_error", "");
   if (r.contains("tests"))
     for (const auto& t : r["tests"]) text += "\n" + t.value("output", "");
   std::transform(text.begin(), text.end(), text.begin(), [](unsigned char c) { return std::tolower(c); });
