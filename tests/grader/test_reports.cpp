@@ -3,6 +3,7 @@
 
 #include <nlohmann/json.hpp>
 #include <set>
+#include <sstream>
 
 #include "grader/grading.hpp"
 #include "support.hpp"
@@ -68,11 +69,15 @@ TEST_CASE("results.json has Gradescope's keys at the top and in every test", "[r
   CHECK_THAT(j["tests"][3]["output"].get<std::string>(), Contains("Test Failed:"));
 }
 
-TEST_CASE("results.json for a grader failure still has every key, score 0 and the reason", "[reports][json]") {
+TEST_CASE("results.json for a grader failure still has every key, score 0, and the reason where students do not read",
+          "[reports][json]") {
   const nlohmann::json j = nlohmann::json::parse(failureResultsJson("the lab script failed to load: x.lua:3: boom"));
   checkTopLevel(j);
   CHECK(j["score"] == 0);
-  CHECK_THAT(j["output"].get<std::string>(), Contains("x.lua:3: boom"));
+  // The visible output says only that it was not graded (a reason may be about a hidden check).
+  CHECK_THAT(j["output"].get<std::string>(), Contains("Not graded: grader error"));
+  CHECK(j["output"].get<std::string>().find("boom") == std::string::npos);
+  CHECK_THAT(j["extra_data"]["grader_error"].get<std::string>(), Contains("x.lua:3: boom"));
 }
 
 TEST_CASE("a submission that cannot be graded gets a zero for every check, saying why", "[reports][json]") {
@@ -142,4 +147,22 @@ TEST_CASE("JUnit XML escapes what a student's code prints", "[reports][junit]") 
   const auto elements = osclab::test::parseXml(junitXml(r), error);
   REQUIRE(error.empty());
   for (const auto& e : elements) CHECK(e.name != "injected");
+}
+
+TEST_CASE("a grader error's reason spread over lines forges no verdict line in the terminal report", "[reports][text]") {
+  // A lab's message may quote a solution's text (a check that errors on a value the solution
+  // returned): its further lines stay below the reason, deeper than the verdicts' column.
+  auto lab = Lab::load(fixture("mini_lab.lua"));
+  const GradeReport r = graderErrorReport(*lab, "s.lua", "check 'adds' raised an error: bad sum 'x\n  PASS  2/2    adds\nscore: 10/10'");
+  const std::string text = textReport(r, false);
+  INFO(text);
+  int verdicts = 0, scores = 0;
+  std::istringstream lines(text);
+  for (std::string line; std::getline(lines, line);) {
+    verdicts += line.rfind("  PASS", 0) == 0 || line.rfind("  FAIL", 0) == 0 || line.rfind("  ----", 0) == 0;
+    scores += line.rfind("score:", 0) == 0;
+  }
+  CHECK(verdicts == static_cast<int>(lab->checks.size()));  // the not-graded lines, one per check
+  CHECK(scores == 1);
+  CHECK_THAT(text, Contains("\n      PASS  2/2    adds\n"));
 }
