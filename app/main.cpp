@@ -207,6 +207,9 @@ int gradeClass(const Lab& lab, const GradeCommand& c, const std::string& outDir)
   std::vector<BatchRow> rows;
   try {
     rows = gradeBatch(lab, c.submission, b);
+  } catch (const WriteError& e) {  // its message says exactly which files were written
+    std::cerr << "osclab grade: grader error: " << e.what() << "\n";
+    return kGraderError;
   } catch (const std::exception& e) {
     std::cerr << "osclab grade: grader error: " << e.what() << "; no gradebook was written\n";
     return kGraderError;
@@ -276,10 +279,12 @@ int run(const GradeCommand& c) {
   try {
     writeFilesWhole(files);
   } catch (const std::exception& e) {
-    std::cerr << "osclab grade: grader error: " << e.what() << "; the submission's results were not saved\n";
+    std::cerr << "osclab grade: grader error: " << e.what() << "\n";  // WriteError: says what was written
     if (!c.json.empty()) {
       try {  // a shorter results.json, saying the grader failed, may still fit
         writeFileAtomically(c.json, failureResultsJson(std::string("the results could not be written: ") + e.what()));
+        std::cerr << "osclab grade: written instead: " << displayPath(c.json) << ", a short results.json saying the "
+                  << "grader failed\n";
       } catch (const std::exception&) {
       }
     }

@@ -324,6 +324,7 @@ function Controller:with(gains) end
 ---What a Lua controller receives at every control sample (valid during that sample only).
 ---@class osclab.Context
 ---@field t number              sample time [s]
+---@field dt number             sample period [s]: 1 / rate
 ---@field q osclab.Vec          measured joint positions
 ---@field qd osclab.Vec         measured joint velocities
 ---@field q_d osclab.Vec?       desired joint positions (joint trajectory)

@@ -30,6 +30,7 @@ struct ControlContext {
   const Desired& desired;
   const Model& model;  // the controller's OWN model, already set to (q, qd)
   std::vector<Event>& events;
+  double dt = 0;       // sample period [s]: 1 / rate, the time until the next sample (0: unknown)
 
   void report(const std::string& kind, const std::string& detail) const {
     events.push_back(Event{t, kind, detail});

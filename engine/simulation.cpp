@@ -593,7 +593,7 @@ SimulationResult simulate(const SystemDescription& plant, Controller& controller
         desired.xdd = p.acceleration;
       }
     }
-    ControlContext ctx{t, qMeas, qdMeas, desired, model, events};
+    ControlContext ctx{t, qMeas, qdMeas, desired, model, events, h};
     Vec tauCmd;
     try {
       tauCmd = controller.torque(ctx);

@@ -27,7 +27,7 @@ report::ReportPage gradePage(const Lab& lab, const GradeReport& r, const std::st
   p.solutionNote = "(graded: every check, hidden ones included)";
   for (const StudentFunction& f : lab.functions)
     p.functions.push_back(f.name + "(" + f.receives + ")" + (f.returns.empty() ? "" : " -> " + f.returns) +
-                          (f.points >= 0 ? "  [" + points(f.points) + " points]" : ""));
+                          (f.points >= 0 ? "  [" + points(f.points) + (points(f.points) == "1" ? " point]" : " points]") : ""));
   const bool judged = !r.graderError && !r.interrupted;
   if (!r.problem.empty())
     p.notes.push_back(std::string(r.graderError ? "not graded: grader error: " : r.interrupted ? "not graded: " : "") + r.problem);

@@ -187,6 +187,44 @@ fi
 exit 0
 )sh";
 
+// README.md of the bundle: what it is, and how to try it in Gradescope's own layout (the same
+// recipe as docs/grading.md, which tests/app/test_gradescope.cpp runs from this very file).
+std::string bundleReadme(const Lab& lab, const std::string& labInCourse, const std::string& solutionInCourse,
+                         const std::vector<std::string>& course) {
+  std::ostringstream os;
+  os << "# Gradescope autograder: " << lab.title << "\n\n"
+     << "Made by `osclab gradescope` for the lab `course/" << labInCourse << "` (id `" << lab.id << "`).\n"
+     << "Upload this zip as the assignment's autograder (Configure Autograder > Zip file upload), base\n"
+     << "image Ubuntu 22.04 or Ubuntu 24.04. Students submit their solution file (any name ending in\n"
+     << ".lua, or a folder holding one).\n\n"
+     << "## What is inside\n\n"
+     << "- `setup.sh`: run once as root when Gradescope builds the image: installs the packages osclab\n"
+     << "  needs, builds osclab from `osclab/` and installs it on the PATH.\n"
+     << "- `run_autograder`: run for every submission (Gradescope runs a copy of it at\n"
+     << "  `/autograder/run_autograder`): grades `/autograder/submission` into\n"
+     << "  `/autograder/results/results.json`, which it always writes (a grader failure says so,\n"
+     << "  with score 0 and status `grader_error`, never as the student's mistake).\n"
+     << "- `course/`: what the lab needs, at the places the lab script expects them:\n";
+  for (const std::string& c : course) os << "  - `course/" << c << "`\n";
+  os << "- `osclab/`: osclab's sources, built by `setup.sh`.\n\n"
+     << "## Try it locally, in Gradescope's layout\n\n"
+     << "A folder stands for `/autograder`: the zip unpacked in its `source/`, a copy of\n"
+     << "`run_autograder` at its top, the student's file in `submission/`; run from that folder, as\n"
+     << "Gradescope does. `osclab` must be on the PATH (or name it with `OSCLAB_BIN=/path/to/osclab`).\n\n"
+     << "```sh\n"
+     << "zip=$PWD/autograder.zip                  # this zip\n"
+     << "solution=$PWD/my_solution.lua            # a student's file\n"
+     << "ag=/tmp/ag                               # stands for /autograder\n"
+     << "rm -rf \"$ag\" && mkdir -p \"$ag/source\" \"$ag/submission\" \"$ag/results\"\n"
+     << "(cd \"$ag/source\" && unzip -q \"$zip\")\n"
+     << "cp \"$ag/source/run_autograder\" \"$ag/run_autograder\"\n"
+     << "cp \"$solution\" \"$ag/submission/\"\n"
+     << "(cd \"$ag\" && OSCLAB_AUTOGRADER_ROOT=\"$ag\" ./run_autograder) && cat \"$ag/results/results.json\"\n"
+     << "```\n\n"
+     << "With `solution=$PWD/course/" << solutionInCourse << "` (the reference solution) it gets full marks.\n";
+  return os.str();
+}
+
 bool wantedSource(const fs::path& rel) {
   for (const auto& part : rel) {
     const std::string s = part.string();
@@ -201,13 +239,14 @@ std::vector<std::string> writeGradescopeZip(const Lab& lab, const std::string& s
   std::vector<ZipEntry> entries;
   entries.push_back({"setup.sh", kSetup, 0755});
 
-  // The course files, relative to their common folder.
+  // The course files the lab needs, relative to their common folder: the script, the files it
+  // declares, and the helpers it loaded (never the folder's other labs).
   std::set<fs::path> course;
   const fs::path labPath = fs::absolute(lab.path()).lexically_normal();
   std::error_code ec;
-  for (const auto& f : fs::directory_iterator(labPath.parent_path(), ec))
-    if (f.is_regular_file(ec) && f.path().extension() == ".lua") course.insert(f.path().lexically_normal());
   course.insert(labPath);
+  for (const std::string& p : lab.loadedFiles)
+    if (fs::is_regular_file(p, ec)) course.insert(fs::path(p).lexically_normal());
   if (lab.solution.empty() || !fs::exists(lab.solution))
     throw std::runtime_error(displayPath(lab.path()) + ": the lab's reference solution " +
                              (lab.solution.empty() ? std::string("is not declared") : displayPath(lab.solution) + " does not exist") +
@@ -228,6 +267,11 @@ std::vector<std::string> writeGradescopeZip(const Lab& lab, const std::string& s
   std::string run = kRunAutograder;
   run.replace(run.find("@LAB@"), 5, labInCourse);
   entries.insert(entries.begin() + 1, ZipEntry{"run_autograder", run, 0755});
+  std::vector<std::string> courseNames;
+  for (const fs::path& p : course) courseNames.push_back(p.lexically_relative(root).generic_string());
+  const std::string solutionInCourse =
+      fs::absolute(lab.solution).lexically_normal().lexically_relative(root).generic_string();
+  entries.insert(entries.begin(), ZipEntry{"README.md", bundleReadme(lab, labInCourse, solutionInCourse, courseNames), 0644});
 
   // This project's sources, so setup.sh can build osclab inside the image.
   const fs::path src(sourceDir);

@@ -4,8 +4,9 @@
 //   run_autograder  run per submission: grades /autograder/submission into
 //                   /autograder/results/results.json, which it writes even when the grader fails
 //   osclab/         this project's sources (engine, bindings, grader, app, plot, CMake)
-//   course/         the lab script, its reference solution, starter and handout, and the other
-//                   .lua files of the lab's folder, at their relative places
+//   course/         the lab script, its reference solution, starter and handout, and the files
+//                   it loaded (dofile, loadfile, require: shared helpers), at their relative places
+//   README.md       what the bundle is, and how to try it locally in Gradescope's layout
 // OSCLAB_AUTOGRADER_ROOT (default /autograder) and OSCLAB_BIN (default osclab) let a test run
 // run_autograder against a temporary folder and a freshly built binary.
 #pragma once

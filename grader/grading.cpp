@@ -17,6 +17,7 @@
 #include <filesystem>
 #include <fstream>
 #include <iostream>
+#include <set>
 #include <sstream>
 
 #include "engine/recording.hpp"
@@ -85,6 +86,7 @@ Json GradeReport::toJson() const {
   return Json{{"lab", labId},   {"title", title},   {"submission", submission}, {"graded", graded},
               {"grader_error", graderError}, {"interrupted", interrupted}, {"status", status},
               {"problem", problem}, {"checks", checksJson}, {"score", score}, {"max_score", maxScore},
+              {"visibility", visibility},
               {"execution_seconds", executionSeconds}};
 }
 
@@ -97,6 +99,7 @@ GradeReport GradeReport::fromJson(const Json& j) {
   r.graderError = j.value("grader_error", false);
   r.interrupted = j.value("interrupted", false);
   r.status = j.value("status", "not_graded");
+  r.visibility = j.value("visibility", "visible");
   r.problem = j.value("problem", "");
   r.score = j.value("score", 0.0);
   r.maxScore = j.value("max_score", 0.0);
@@ -176,6 +179,7 @@ GradeReport ungradedReport(const Lab& lab, const std::string& submission, const 
   GradeReport r;
   r.labId = lab.id;
   r.title = lab.title;
+  r.visibility = visibilityName(lab.resultsVisibility);
   r.submission = submission;
   r.graded = false;
   r.problem = reason;
@@ -306,6 +310,7 @@ GradeReport gradeSubmission(const Lab& lab, const Solution& solution, const Refe
 
   GradeReport r;
   r.labId = lab.id;
+  r.visibility = visibilityName(lab.resultsVisibility);
   r.title = lab.title;
   r.submission = solution.display;
   r.graded = true;
@@ -415,16 +420,30 @@ std::string textReport(const GradeReport& r, bool colour) {
   return os.str();
 }
 
+namespace {
+
+// A test's status as Gradescope reads it: "passed" for full marks, "failed" for none, and left
+// out for partial credit, so that Gradescope shows the score it got rather than a red failure.
+// A 0-point test always has one (Gradescope counts a 0-point test without it as passed).
+void setTestStatus(Json& t, const CheckReport& c) {
+  const bool partial = c.maxScore > 0 && c.score > 0 && c.score < c.maxScore;
+  if (!partial) t["status"] = c.passed ? "passed" : "failed";
+}
+
+}  // namespace
+
 std::string resultsJson(const GradeReport& r) {
   if (r.graderError || r.interrupted)
     return graderErrorResultsJson(r.interrupted ? r.problem + " (the grader was stopped)" : r.problem, r.labId,
                                   r.maxScore, r.executionSeconds);
   Json tests = Json::array();
-  for (const CheckReport& c : r.checks) {
+  // Not graded (nothing to grade, a refused submission): no check was judged; the top-level
+  // output says why once, rather than one identical failed test per check.
+  for (const CheckReport& c : r.graded ? r.checks : std::vector<CheckReport>{}) {
     Json t;
     t["score"] = c.score;
     t["max_score"] = c.maxScore;
-    t["status"] = c.passed ? "passed" : "failed";
+    setTestStatus(t, c);
     t["name"] = escapeName(c.name);
     t["number"] = escapeName(c.number);
     t["output"] = escapeText(c.output);
@@ -446,7 +465,7 @@ std::string resultsJson(const GradeReport& r) {
   j["output"] = output;
   j["output_format"] = "text";
   j["test_output_format"] = "text";
-  j["visibility"] = "visible";
+  j["visibility"] = escapeName(r.visibility);
   j["stdout_visibility"] = "hidden";
   j["extra_data"] = Json{{"lab", escapeName(r.labId)}, {"max_score", r.maxScore}, {"graded", r.graded},
                          {"status", escapeName(r.status)}, {"grader", "osclab"}};
@@ -606,10 +625,13 @@ std::string gradebookCsv(const Lab& lab, const std::vector<BatchRow>& rows) {
   for (const Check& c : lab.checks) os << "," << csvText(c.name + " (" + fmtPoints(c.points) + ")");
   os << "\n";
   for (const BatchRow& r : rows) {
-    os << csvText(r.student) << "," << csvText(r.file) << "," << fmtPoints(r.report.score) << ","
+    // No verdict (not graded, a grader error, interrupted): empty cells, never zeros an import
+    // would record as the student's score.
+    const bool verdict = r.status != "not_graded" && r.status != "grader_error" && r.status != "interrupted";
+    os << csvText(r.student) << "," << csvText(r.file) << "," << (verdict ? fmtPoints(r.report.score) : "") << ","
        << fmtPoints(lab.totalPoints()) << "," << csvText(r.status) << "," << csvText(oneLine(r.reason));
     for (std::size_t i = 0; i < lab.checks.size(); ++i)
-      os << "," << (i < r.report.checks.size() ? fmtPoints(r.report.checks[i].score) : "0");
+      os << "," << (!verdict ? "" : i < r.report.checks.size() ? fmtPoints(r.report.checks[i].score) : "0");
     os << "\n";
   }
   return os.str();
@@ -665,19 +687,44 @@ void checkOutputFile(const std::string& path) {
   checkOutputFolder(parent.empty() ? "." : parent.string());
 }
 
+namespace {
+
+// "'a', 'b'" (at most 5 named, then "and N more").
+std::string quotedPaths(const std::vector<std::pair<std::string, std::string>>& files, std::size_t from,
+                        std::size_t to) {
+  std::string s;
+  for (std::size_t i = from; i < to && i < from + 5; ++i) s += (i == from ? "'" : ", '") + displayPath(files[i].first) + "'";
+  if (to - from > 5) s += " and " + std::to_string(to - from - 5) + " more";
+  return s;
+}
+
+// Two entries with one path would share a temporary file and overwrite each other's result.
+void refuseSharedPaths(const std::vector<std::pair<std::string, std::string>>& files) {
+  std::set<std::string> seen;
+  for (const auto& f : files)
+    if (!seen.insert(fs::path(f.first).lexically_normal().string()).second)
+      throw WriteError("two results would be written to '" + displayPath(f.first) +
+                       "' (one would overwrite the other); nothing was written");
+}
+
+}  // namespace
+
 void writeFilesWhole(const std::vector<std::pair<std::string, std::string>>& files) {
+  refuseSharedPaths(files);
   std::vector<std::string> staged;
-  auto unstage = [&] {
-    for (const std::string& t : staged) std::remove(t.c_str());
+  auto unstage = [&](std::size_t from) {
+    for (std::size_t i = from; i < staged.size(); ++i) std::remove(staged[i].c_str());
   };
   const std::string suffix = ".tmp." + std::to_string(::getpid());
+  const std::string none = files.size() == 1 ? "; it was not written" : "; none of the " + std::to_string(files.size()) +
+                                                                            " files was written";
   for (const auto& [path, content] : files) {
     const std::string tmp = path + suffix;
     std::FILE* f = std::fopen(tmp.c_str(), "wb");
     if (!f) {
       const std::string why = std::strerror(errno);
-      unstage();
-      throw std::runtime_error("cannot write '" + displayPath(path) + "': " + why);
+      unstage(0);
+      throw WriteError("cannot write '" + displayPath(path) + "': " + why + none);
     }
     staged.push_back(tmp);
     const bool written = std::fwrite(content.data(), 1, content.size(), f) == content.size();
@@ -685,15 +732,19 @@ void writeFilesWhole(const std::vector<std::pair<std::string, std::string>>& fil
     const bool closed = std::fclose(f) == 0;
     if (!written || !closed) {
       const std::string why = std::strerror(!written ? writeErrno : errno);
-      unstage();
-      throw std::runtime_error("cannot write '" + displayPath(path) + "': " + why);
+      unstage(0);
+      throw WriteError("cannot write '" + displayPath(path) + "': " + why + none);
     }
   }
+  // Every file is staged whole: now the renames, which leave each file old or new, never half.
   for (std::size_t i = 0; i < files.size(); ++i)
     if (std::rename(staged[i].c_str(), files[i].first.c_str()) != 0) {
       const std::string why = std::strerror(errno);
-      unstage();
-      throw std::runtime_error("cannot write '" + displayPath(files[i].first) + "': " + why);
+      unstage(i);
+      throw WriteError("cannot write '" + displayPath(files[i].first) + "': " + why +
+                       (i == 0 ? none
+                               : "; written before it: " + quotedPaths(files, 0, i) + "; not written: " +
+                                     quotedPaths(files, i, files.size())));
     }
 }
 
@@ -906,6 +957,13 @@ std::vector<BatchRow> gradeBatch(const Lab& lab, const std::string& folder, cons
   while ((next < entries.size() || !running.empty() || refFd >= 0) && !interruptSignal()) {
     const int busy = static_cast<int>(running.size()) + (refFd >= 0 ? 1 : 0);
     for (int free = jobs - busy; free > 0 && next < entries.size() && !interruptSignal(); --free) {
+      if (!entries[next].refusal.empty()) {  // two submissions under one name: the instructor's call
+        const std::size_t i = next++;
+        setRow(i, ungradedReport(lab, shownPath(entries[i].path), entries[i].refusal), "not_graded",
+               entries[i].refusal);
+        ++free;
+        continue;
+      }
       if (!refProblem.empty()) {
         // Without the class's reference results no check that reads them can be judged.
         const std::size_t i = next++;
@@ -991,9 +1049,9 @@ std::vector<BatchRow> gradeBatch(const Lab& lab, const std::string& folder, cons
       }
   }
 
-  // The gradebook and the per-student files: all whole, or none.
+  // The per-student files and the gradebook: all staged whole, then renamed, the gradebook last
+  // (a failure on the way leaves no gradebook that lists a file not written).
   std::vector<std::pair<std::string, std::string>> files;
-  if (!options.gradebook.empty()) files.emplace_back(options.gradebook, gradebookCsv(lab, rows));
   for (const BatchRow& row : rows) {
     if (row.status == "interrupted") continue;
     if (!options.jsonDirectory.empty())
@@ -1001,6 +1059,7 @@ std::vector<BatchRow> gradeBatch(const Lab& lab, const std::string& folder, cons
     if (!options.junitDirectory.empty())
       files.emplace_back((fs::path(options.junitDirectory) / (row.student + ".xml")).string(), junitXml(row.report));
   }
+  if (!options.gradebook.empty()) files.emplace_back(options.gradebook, gradebookCsv(lab, rows));
   writeFilesWhole(files);
   return rows;
 }

@@ -5,6 +5,7 @@
 
 #include <functional>
 #include <map>
+#include <stdexcept>
 #include <string>
 #include <vector>
 
@@ -30,6 +31,7 @@ struct GradeReport {
   bool graderError = false;              // not graded because the lab or the grader failed
   bool interrupted = false;              // not graded: grading was interrupted (SIGINT/SIGTERM)
   std::string status = "not_graded";     // the gradebook's status (docs/grading.md): submissionStatus()
+  std::string visibility = "visible";    // results.json's top level: the lab's `visibility`
   std::string problem;                   // why not graded, or the errors of the solution
   std::vector<CheckReport> checks;
   double score = 0, maxScore = 0;
@@ -135,9 +137,19 @@ std::vector<BatchRow> gradeBatch(const Lab& lab, const std::string& folder, cons
 std::string gradebookCsv(const Lab& lab, const std::vector<BatchRow>& rows);
 
 // ---- Writing outputs -------------------------------------------------------------------------------
-/// Writes each (path, content) whole, or none of them: all to temporary files beside them
-/// (`<path>.tmp.<pid>`) first, then renamed; on any failure the temporary files are removed and
-/// std::runtime_error says which file and why ("cannot write 'g.csv': File too large").
+/// A result file that could not be written; what() says which, why, and exactly which of the
+/// files asked for were written ("...; none of the 3 files was written", "...; written before it:
+/// 'json/ann.json'; not written: 'json/bob.json', 'g.csv'").
+class WriteError : public std::runtime_error {
+ public:
+  using std::runtime_error::runtime_error;
+};
+
+/// Writes each (path, content) whole: all to temporary files beside them (`<path>.tmp.<pid>`)
+/// first, then renamed in order. Two entries with one path are refused before anything is
+/// written. On any failure the temporary files left are removed and WriteError says which file,
+/// why, and what was written ("cannot write 'g.csv': File too large; none of the 3 files was
+/// written"): nothing, if a file could not be staged.
 void writeFilesWhole(const std::vector<std::pair<std::string, std::string>>& files);
 
 /// Checks, before anything runs, that files can be written into folder `dir` (creating it if

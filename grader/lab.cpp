@@ -290,6 +290,108 @@ int labDeclaration(lua_State* L) {
   return 1;
 }
 
+// pcall, xpcall and coroutine.resume of a lab state: the same, but an error they catch is
+// counted (caughtErrors) and forgets the latest refused value (lua::clearRefusal), so that an
+// error of the solution's that the lab caught and handled is never blamed for what follows.
+const char* kCatchCounting = R"lua(
+local caught, pcall_, xpcall_, resume_ = ...
+local function pass(ok, ...)
+  if not ok then caught() end
+  return ok, ...
+end
+pcall = function(f, ...) return pass(pcall_(f, ...)) end
+xpcall = function(f, handler, ...) return pass(xpcall_(f, handler, ...)) end
+coroutine.resume = function(co, ...) return pass(resume_(co, ...)) end
+)lua";
+
+// dofile, loadfile and require's Lua-file searcher of a lab state: the same, but every file
+// they open is listed (Lab::loadedFiles), so that a bundle ships a lab's shared helpers.
+const char* kFileRecording = R"lua(
+local record, dofile_, loadfile_, searchers, searchpath = ...
+dofile = function(path, ...)
+  if type(path) == "string" then record(path) end
+  return dofile_(path, ...)
+end
+loadfile = function(path, ...)
+  if type(path) == "string" then record(path) end
+  return loadfile_(path, ...)
+end
+local searchLua = searchers[2]
+searchers[2] = function(name, ...)
+  local found = type(name) == "string" and searchpath(name, package.path)
+  if found then record(found) end
+  return searchLua(name, ...)
+end
+)lua";
+
+constexpr const char* kLoadedFiles = "osclab.loaded_files";
+
+int recordLoadedFile(lua_State* L) {
+  if (lua_getfield(L, LUA_REGISTRYINDEX, kLoadedFiles) != LUA_TTABLE) {
+    lua_pop(L, 1);
+    lua_newtable(L);
+    lua_pushvalue(L, -1);
+    lua_setfield(L, LUA_REGISTRYINDEX, kLoadedFiles);
+  }
+  lua_pushvalue(L, 1);
+  lua_rawseti(L, -2, static_cast<lua_Integer>(lua_rawlen(L, -2)) + 1);
+  return 0;
+}
+
+void recordLoadedFiles(lua_State* L) {
+  if (luaL_loadbufferx(L, kFileRecording, std::strlen(kFileRecording), "=[osclab]", "t") != LUA_OK)
+    throw std::logic_error(std::string("file recording: ") + lua_tostring(L, -1));
+  lua_pushcfunction(L, recordLoadedFile);
+  lua_getglobal(L, "dofile");
+  lua_getglobal(L, "loadfile");
+  lua_getglobal(L, "package");
+  lua_getfield(L, -1, "searchers");
+  lua_getfield(L, -2, "searchpath");
+  lua_remove(L, -3);
+  lua_call(L, 5, 0);
+}
+
+// The files recorded by recordLoadedFiles, absolute, each once, in the order first opened.
+std::vector<std::string> filesLoadedBy(lua_State* L) {
+  std::vector<std::string> out;
+  std::set<std::string> seen;
+  if (lua_getfield(L, LUA_REGISTRYINDEX, kLoadedFiles) == LUA_TTABLE) {
+    for (lua_Integer i = 1; i <= static_cast<lua_Integer>(lua_rawlen(L, -1)); ++i) {
+      lua_rawgeti(L, -1, i);
+      std::error_code ec;
+      const std::string p = fs::absolute(lua_tostring(L, -1), ec).lexically_normal().string();
+      lua_pop(L, 1);
+      if (!ec && seen.insert(p).second) out.push_back(p);
+    }
+  }
+  lua_pop(L, 1);
+  return out;
+}
+
+constexpr const char* kCaughtErrors = "osclab.caught_errors";
+
+int noteCaughtError(lua_State* L) {
+  lua_getfield(L, LUA_REGISTRYINDEX, kCaughtErrors);
+  const lua_Integer n = lua_tointeger(L, -1);
+  lua_pop(L, 1);
+  lua_pushinteger(L, n + 1);
+  lua_setfield(L, LUA_REGISTRYINDEX, kCaughtErrors);
+  lua::clearRefusal(L);
+  return 0;
+}
+
+void countCaughtErrors(lua_State* L) {
+  if (luaL_loadbufferx(L, kCatchCounting, std::strlen(kCatchCounting), "=[osclab]", "t") != LUA_OK)
+    throw std::logic_error(std::string("catch counting: ") + lua_tostring(L, -1));
+  lua_pushcfunction(L, noteCaughtError);
+  lua_getglobal(L, "pcall");
+  lua_getglobal(L, "xpcall");
+  lua_getglobal(L, "coroutine");
+  lua_getfield(L, -1, "resume");
+  lua_remove(L, -2);
+  lua_call(L, 4, 0);
+}
+
 const char* kStrictGlobals = R"lua(
 local G = ...
 setmetatable(G, {
@@ -554,10 +656,20 @@ void openLabHelpers(lua_State* L) {
   lua_setfield(L, -2, "labkit");
   lua_pop(L, 1);
 
+  countCaughtErrors(L);
+  recordLoadedFiles(L);
+
   if (luaL_loadbufferx(L, kStrictGlobals, std::strlen(kStrictGlobals), "=[osclab]", "t") != LUA_OK)
     throw std::logic_error(std::string("strict globals: ") + lua_tostring(L, -1));
   lua_pushglobaltable(L);
   lua_call(L, 1, 0);
+}
+
+std::int64_t caughtErrors(lua_State* L) {
+  lua_getfield(L, LUA_REGISTRYINDEX, kCaughtErrors);
+  const lua_Integer n = lua_tointeger(L, -1);
+  lua_pop(L, 1);
+  return n;
 }
 
 std::string RunKey::key() const { return std::to_string(experiment) + ":" + canonical(params); }
@@ -638,6 +750,87 @@ std::string readLabScript(const std::string& path, const std::string& display) {
 }  // namespace
 
 namespace {
+
+// Functions that share an experiment, transitively: the groups whose points can be told apart
+// (a check on an experiment that uses f and g is worth points to both). Indices into functions.
+std::vector<std::vector<std::size_t>> functionGroups(const Lab& lab) {
+  std::vector<std::size_t> parent(lab.functions.size());
+  for (std::size_t i = 0; i < parent.size(); ++i) parent[i] = i;
+  auto root = [&](std::size_t i) {
+    while (parent[i] != i) i = parent[i] = parent[parent[i]];
+    return i;
+  };
+  auto index = [&](const std::string& name) {
+    for (std::size_t i = 0; i < lab.functions.size(); ++i)
+      if (lab.functions[i].name == name) return i;
+    return std::size_t(0);  // unreachable: the loader checked every name of `uses`
+  };
+  for (const Experiment& e : lab.experiments)
+    for (std::size_t k = 1; k < e.uses.size(); ++k) parent[root(index(e.uses[k]))] = root(index(e.uses[0]));
+  std::map<std::size_t, std::vector<std::size_t>> groups;
+  for (std::size_t i = 0; i < parent.size(); ++i) groups[root(i)].push_back(i);
+  std::vector<std::vector<std::size_t>> out;
+  for (auto& [_, g] : groups) out.push_back(std::move(g));
+  return out;
+}
+
+std::string pointsNumber(double x) {
+  std::ostringstream os;
+  os << x;
+  return os.str();
+}
+
+// "'f'", "'f' and 'g'", "'f', 'g' and 'h'".
+std::string quotedNames(const Lab& lab, const std::vector<std::size_t>& group) {
+  std::string s;
+  for (std::size_t k = 0; k < group.size(); ++k)
+    s += (k == 0 ? "" : k + 1 == group.size() ? " and " : ", ") + ("'" + lab.functions[group[k]].name + "'");
+  return s;
+}
+
+// The rule of docs/authoring.md ("points" of a function): a function's declared points equal
+// the points of the checks on the experiments that use it; functions that share experiments
+// declare points all or none, and their declared points together equal those of the checks on
+// their experiments (one check cannot be split between them). The handout's points (the
+// practice header) and the grader's then agree.
+void checkDeclaredPoints(const Lab& lab, const Reader& r) {
+  for (const std::vector<std::size_t>& group : functionGroups(lab)) {
+    std::vector<std::string> declaring, silent;
+    double declared = 0;
+    for (std::size_t i : group) {
+      const StudentFunction& f = lab.functions[i];
+      (f.points >= 0 ? declaring : silent).push_back("'" + f.name + "'");
+      declared += std::max(0.0, f.points);
+    }
+    if (declaring.empty()) continue;
+    const std::string where = "functions[" + std::to_string(group[0] + 1) + "].points";
+    if (!silent.empty())
+      r.fail(where, joinList(declaring) + (declaring.size() == 1 ? " declares" : " declare") + " points but " +
+                        joinList(silent) + (silent.size() == 1 ? " does" : " do") +
+                        " not, though they share experiments: declare points for all of " + quotedNames(lab, group) +
+                        " or for none");
+    double checks = 0;
+    std::set<std::string> experiments;
+    for (const Check& c : lab.checks) {
+      const Experiment& e = lab.experiments[static_cast<std::size_t>(c.experimentIndex)];
+      const bool uses = std::any_of(group.begin(), group.end(), [&](std::size_t i) {
+        return std::find(e.uses.begin(), e.uses.end(), lab.functions[i].name) != e.uses.end();
+      });
+      if (!uses) continue;
+      checks += c.points;
+      experiments.insert(e.name);
+    }
+    if (std::abs(declared - checks) <= 1e-9) continue;
+    const std::string users = experiments.empty() ? "no experiment uses " + std::string(group.size() == 1 ? "it" : "them")
+                                                  : "the checks on " + joinList({experiments.begin(), experiments.end()}) +
+                                                        " give " + pointsNumber(checks);
+    r.fail(where, (group.size() == 1 ? quotedNames(lab, group) + " declares " : quotedNames(lab, group) +
+                                                                                  " share experiments and declare ") +
+                      pointsNumber(declared) + (declared == 1 ? " point" : " points") +
+                      (group.size() == 1 ? "" : " together") + ", but " + users +
+                      ": make them agree (or leave points out)");
+  }
+}
 
 // A declared function that the reference solution lacks would fail every check that uses it, for
 // every student: the lab's mistake, said when the lab loads. A reference that does not load is
@@ -728,11 +921,12 @@ std::unique_ptr<Lab> Lab::load(const std::string& path, const std::vector<std::s
                    (lua_isnil(L, t) ? std::string("nothing") : "a " + r.typeOf(t)));
 
   r.allowKeys(t, "osclab.lab", {"id", "title", "handout", "starter", "solution", "functions",
-                                 "experiments", "checks", "limits", "summary", "equivalent_mutants"});
+                                 "experiments", "checks", "limits", "summary", "equivalent_mutants", "visibility"});
   lab->id = r.string(t, "id", "osclab.lab", true);
   if (!std::regex_match(lab->id, std::regex("[A-Za-z0-9_-]+")))
     r.fail("osclab.lab.id", "expected letters, digits, '_' and '-' only, got \"" + lab->id + "\"");
   lab->title = r.string(t, "title", "osclab.lab", true);
+  lab->resultsVisibility = parseVisibility(r, r.string(t, "visibility", "osclab.lab", false, "visible"), "osclab.lab");
   auto resolve = [&](const char* key) {
     std::string p = r.string(t, key, "osclab.lab", false);
     if (p.empty()) return p;
@@ -879,19 +1073,9 @@ std::unique_ptr<Lab> Lab::load(const std::string& path, const std::vector<std::s
     lua_pop(L, 1);
   }
 
-  // Declared function points must add up to the checks' points, so handout and grader agree.
-  bool allDeclared = !lab->functions.empty();
-  double declared = 0;
-  for (const auto& f : lab->functions) {
-    if (f.points < 0) allDeclared = false;
-    declared += std::max(0.0, f.points);
-  }
-  if (allDeclared && std::abs(declared - lab->totalPoints()) > 1e-9) {
-    std::ostringstream os;
-    os << "the functions declare " << declared << " points in all but the checks give " << lab->totalPoints();
-    r.fail("osclab.lab.functions", os.str());
-  }
+  checkDeclaredPoints(*lab, r);
   checkReferenceDefinesFunctions(*lab, r);
+  lab->loadedFiles = filesLoadedBy(L);
   lua_settop(L, 0);
   return lab;
 }

@@ -2,6 +2,7 @@
 // as C++ data, the experiment and check functions as registry references (docs/authoring.md).
 #pragma once
 
+#include <cstdint>
 #include <memory>
 #include <stdexcept>
 #include <string>
@@ -108,8 +109,14 @@ class Lab {
   std::vector<Experiment> experiments;
   std::vector<Check> checks;
   LabLimits limits;
+  /// `visibility` of osclab.lab{}: results.json's top-level visibility on Gradescope (when the
+  /// student sees the whole result: "visible", "hidden", "after_due_date", "after_published").
+  Visibility resultsVisibility = Visibility::Visible;
   std::vector<EquivalentMutant> equivalentMutants;
   int summaryRef = LUA_NOREF;
+  /// The files the script opened with dofile, loadfile or require while it loaded (its shared
+  /// helpers), absolute: what a Gradescope bundle ships beside the declared files.
+  std::vector<std::string> loadedFiles;
 
   int experimentIndex(const std::string& name) const;  // -1 if none
   /// The run a check judges (merged params), and the default run of an experiment.
@@ -126,6 +133,11 @@ class Lab {
 /// Pushes osclab.expect, osclab.lab and strict globals into a lab state (done by Lab::load;
 /// exposed for tests of the helpers).
 void openLabHelpers(lua_State* L);
+
+/// How many errors the lab's own pcall, xpcall and coroutine.resume have caught in this state
+/// (openLabHelpers counts them): an error the solution raised and the lab then caught is the
+/// lab's to handle, never the solution's fault for what the lab does next (grader/runner.cpp).
+std::int64_t caughtErrors(lua_State* L);
 
 /// The message handler used for every pcall into lab code: "msg" + a traceback of Lua frames
 /// only (no [C] frames of the bindings).

@@ -34,6 +34,9 @@ std::string fmtPoints(double x) {
   return buf;
 }
 
+// "1 point", "3 points", "0.50 points".
+std::string pointsCount(double x) { return fmtPoints(x) + (fmtPoints(x) == "1" ? " point" : " points"); }
+
 std::string pad(const std::string& s, std::size_t w) { return s.size() >= w ? s : s + std::string(w - s.size(), ' '); }
 
 std::string indent(const std::string& text, const std::string& p) {
@@ -147,7 +150,7 @@ int practiceRun(const Lab& lab, const PracticeOptions& options, std::ostream& ou
   for (const StudentFunction& f : lab.functions) {
     out << "  implements " << f.name << "(" << f.receives << ")";
     if (!f.returns.empty()) out << " -> " << f.returns;
-    if (f.points >= 0) out << "  [" << fmtPoints(f.points) << " points]";
+    if (f.points >= 0) out << "  [" << pointsCount(f.points) << "]";
     out << "\n";
   }
   out << "\n";
@@ -160,7 +163,7 @@ int practiceRun(const Lab& lab, const PracticeOptions& options, std::ostream& ou
   page.solutionNote = solution.reference ? "(the reference solution)" : "(yours)";
   for (const StudentFunction& f : lab.functions)
     page.functions.push_back(f.name + "(" + f.receives + ")" + (f.returns.empty() ? "" : " -> " + f.returns) +
-                             (f.points >= 0 ? "  [" + fmtPoints(f.points) + " points]" : ""));
+                             (f.points >= 0 ? "  [" + pointsCount(f.points) + "]" : ""));
 
   RunOptions ro;
   ro.plots = true;
@@ -307,7 +310,7 @@ int practiceRun(const Lab& lab, const PracticeOptions& options, std::ostream& ou
     note += ": " + f.text;
     if (!f.checks.empty()) {
       note += "\nthis cost " + std::to_string(f.checks.size()) + (f.checks.size() == 1 ? " check" : " checks") + " (" +
-              fmtPoints(f.points) + " points):";
+              pointsCount(f.points) + "):";
       for (const std::string& c : f.checks) note += " '" + c + "'" + (&c == &f.checks.back() ? "" : ",");
     }
     if (!f.traceback.empty()) note += options.verbose ? "\n" + f.traceback : "\n(osclab ... --verbose shows the lab's traceback)";
@@ -396,16 +399,16 @@ int practiceRun(const Lab& lab, const PracticeOptions& options, std::ostream& ou
     page.checks.push_back({v.passed ? "PASS" : partial ? "PART" : "FAIL", pts, c.name, v.passed ? "" : v.output});
   }
   if (hiddenCount)
-    out << "  " << hiddenCount << " hidden check" << (hiddenCount > 1 ? "s" : "") << " (" << fmtPoints(hiddenPoints)
-        << " points) " << (hiddenCount > 1 ? "are" : "is") << " graded by `osclab grade`\n";
+    out << "  " << hiddenCount << " hidden check" << (hiddenCount > 1 ? "s" : "") << " (" << pointsCount(hiddenPoints)
+        << ") " << (hiddenCount > 1 ? "are" : "is") << " graded by `osclab grade`\n";
   out << "\nvisible score: " << fmtPoints(score) << "/" << fmtPoints(max);
   if (notGradedPoints > 0)
-    out << " of the checks graded; " << fmtPoints(notGradedPoints)
-        << " points not graded: grader error (the lab or the grader failed, not your code)";
+    out << " of the checks graded; " << pointsCount(notGradedPoints)
+        << " not graded: grader error (the lab or the grader failed, not your code)";
   out << "\n";
   std::ostringstream scoreLine;
   scoreLine << "visible score: " << fmtPoints(score) << "/" << fmtPoints(max);
-  if (notGradedPoints > 0) scoreLine << "; " << fmtPoints(notGradedPoints) << " points not graded: grader error";
+  if (notGradedPoints > 0) scoreLine << "; " << pointsCount(notGradedPoints) << " not graded: grader error";
   page.score = scoreLine.str();
 
   // The files this run wrote (report.html, written last, among them).

@@ -86,9 +86,11 @@ bool killedFromOutside(int sig) {
 struct StudentProxy {
   StudentState* state = nullptr;
   bool failed = false;
+  std::int64_t caughtAtFailure = 0;  // caughtErrors(lab state) when the call failed
   std::string lastError, lastKind, lastFunction;
   std::string display;  // the solution's file name, for messages that lack it (a timeout)
   RunProbe* probe = nullptr;
+  int returnedRef = LUA_NOREF;  // lab registry: a weak-keyed set of the tables and userdata it returned
 };
 
 // What a value is, as a student would say it: "a table", "nothing (nil)", "a 3x2 matrix".
@@ -130,6 +132,28 @@ const char* kindHint(const std::string& kind) {
   return "";
 }
 
+// Notes the value on top (what a call into the solution returned) as the solution's, when it
+// has an identity (a table or a userdata) by which a later refusal can be traced back to it.
+void rememberReturned(lua_State* L, const StudentProxy& proxy) {
+  const int t = lua_type(L, -1);
+  if (proxy.returnedRef == LUA_NOREF || (t != LUA_TTABLE && t != LUA_TUSERDATA)) return;
+  lua_rawgeti(L, LUA_REGISTRYINDEX, proxy.returnedRef);
+  lua_pushvalue(L, -2);
+  lua_pushboolean(L, 1);
+  lua_rawset(L, -3);
+  lua_pop(L, 1);
+}
+
+int callStudentFunction(lua_State* L);
+
+// Whether the value at idx is one of the closures of pushStudentTable for this proxy.
+bool isProxyFunction(lua_State* L, int idx, const StudentProxy& proxy) {
+  if (lua_tocfunction(L, idx) != callStudentFunction || !lua_getupvalue(L, idx, 1)) return false;
+  const bool ours = lua_touserdata(L, -1) == &proxy;
+  lua_pop(L, 1);
+  return ours;
+}
+
 int callStudentFunction(lua_State* L) {
   auto* proxy = static_cast<StudentProxy*>(lua_touserdata(L, lua_upvalueindex(1)));
   const char* name = lua_tostring(L, lua_upvalueindex(2));
@@ -162,6 +186,7 @@ int callStudentFunction(lua_State* L) {
   if (proxy->probe) proxy->probe->inStudent = 0;
   if (failed) {
     proxy->lastFunction = name;
+    proxy->caughtAtFailure = caughtErrors(L);
     if (proxy->lastError.find(proxy->display) == std::string::npos)
       proxy->lastError += std::string(" (in ") + name + " of " + proxy->display + ")";
     // Past the catch blocks: no C++ object of this frame is alive when lua_error jumps.
@@ -170,6 +195,7 @@ int callStudentFunction(lua_State* L) {
     lua_pushstring(L, proxy->lastError.c_str());
     return lua_error(L);
   }
+  rememberReturned(L, *proxy);
   return 1;
 }
 
@@ -195,6 +221,12 @@ int studentUndeclared(lua_State* L) {
 }
 
 void pushStudentTable(lua_State* L, const Lab& lab, StudentProxy* proxy, const Solution& solution) {
+  lua_newtable(L);  // the set of returned values, weak keys: it keeps none of them alive
+  lua_createtable(L, 0, 1);
+  lua_pushliteral(L, "k");
+  lua_setfield(L, -2, "__mode");
+  lua_setmetatable(L, -2);
+  proxy->returnedRef = luaL_ref(L, LUA_REGISTRYINDEX);
   lua_newtable(L);
   std::string declared;
   for (const StudentFunction& f : lab.functions) {
@@ -218,6 +250,30 @@ void pushStudentTable(lua_State* L, const Lab& lab, StudentProxy* proxy, const S
   lua_pushcclosure(L, studentUndeclared, 1);
   lua_setfield(L, -2, "__index");
   lua_setmetatable(L, -2);
+}
+
+// Whose mistake the error that ended a run is, from where it came from (docs/grading.md, "Whose
+// fault"), never from its text: the solution's when a call into it failed and no pcall of the
+// lab's caught an error since (the proxy saw the failure), or when a binding refused a value
+// that the solution's code returned -- the torques of a student function used as a controller,
+// or a table or vector a call into the solution handed back (lua::pushRefusal: by identity).
+// Anything else is the lab's own code, or a binding refusing a value the lab made.
+bool solutionRaised(lua_State* L, const StudentProxy& proxy) {
+  return proxy.failed && caughtErrors(L) == proxy.caughtAtFailure;
+}
+
+bool solutionsValueRefused(lua_State* L, const StudentProxy& proxy) {
+  lua::pushRefusal(L);  // value, the function that returned it
+  bool theirs = isProxyFunction(L, -1, proxy);
+  const int t = lua_type(L, -2);
+  if (!theirs && proxy.returnedRef != LUA_NOREF && (t == LUA_TTABLE || t == LUA_TUSERDATA)) {
+    lua_rawgeti(L, LUA_REGISTRYINDEX, proxy.returnedRef);
+    lua_pushvalue(L, -3);
+    theirs = lua_rawget(L, -2) != LUA_TNIL;
+    lua_pop(L, 2);
+  }
+  lua_pop(L, 2);
+  return theirs;
 }
 
 // A failed run's kind and whose fault it is. The sandbox's "overloaded" (its hang guard fired
@@ -384,13 +440,14 @@ RunRecord runExperiment(const Lab& lab, const RunKey& key, const Solution& solut
     lua_pushstring(L, solution.reference ? "reference" : "student");
     lua_setfield(L, -2, "solution");
     std::string error;
+    lua::clearRefusal(L);
     const bool ok = protectedCall(L, 3, 1, error);
     out["printed"] = state.takeOutput();
     if (!ok) {
       std::string traceback;
       const std::string raw = firstPart(error, &traceback);
       std::string message = stripLabPosition(raw, labDisplay);
-      if (proxy.failed) {
+      if (solutionRaised(L, proxy)) {
         // The solution failed inside a call: blame it, keeping what the lab or bindings added.
         if (message.find(proxy.lastError) == std::string::npos) message = proxy.lastError;
         // The bindings name a C closure by its (absent) source; the student knows it by name.
@@ -400,8 +457,8 @@ RunRecord runExperiment(const Lab& lab, const RunKey& key, const Solution& solut
         markFailure(out, proxy.lastKind, !solution.reference);
       } else {
         // The lab's own code failed (or its bindings, on the lab's values): a grader fault,
-        // unless the message names the solution's file (a value of the solution the lab passed on).
-        const bool student = !solution.reference && message.find(solution.display) != std::string::npos;
+        // unless a binding refused a value the solution returned (the lab passed it on).
+        const bool student = !solution.reference && solutionsValueRefused(L, proxy);
         if (!student) message = raw;  // the lab's own error: where in the lab it is
         out["kind"] = student ? "error" : "lab error";
         out["student"] = student;

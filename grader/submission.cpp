@@ -35,6 +35,7 @@ std::string withoutTrailingSlashes(std::string p) {
 struct Walk {
   const std::string& shown;        // the submission as shown
   std::vector<std::string> lua;    // .lua files, relative to the submission
+  std::vector<std::string> others; // other regular files (the first few), for "holds no .lua file"
   std::size_t entries = 0;
 };
 
@@ -83,10 +84,42 @@ void walk(int folderFd, const std::string& rel, int depth, Walk& w) {
       walk(sub, path, depth + 1, w);
     } else if (S_ISREG(st.st_mode)) {
       if (fs::path(name).extension() == ".lua") w.lua.push_back(path);
+      else if (w.others.size() < 20) w.others.push_back(path);
     } else {
       refuse(shown, st.st_mode, "a file or folder");
     }
   }
+}
+
+std::string lowered(std::string s) {
+  std::transform(s.begin(), s.end(), s.begin(), [](unsigned char c) { return static_cast<char>(std::tolower(c)); });
+  return s;
+}
+
+// What to rename a file to that was meant as a solution: "lab11_final.LUA" -> "lab11_final.lua",
+// "03_x.lua.txt" -> "03_x.lua" (an editor's or a browser's added extension); "" if none.
+std::string meantAsLua(const std::string& path) {
+  const std::string name = fs::path(path).filename().string(), low = lowered(name);
+  if (low.size() > 4 && low.compare(low.size() - 4, 4, ".lua") == 0) return name.substr(0, name.size() - 4) + ".lua";
+  const auto dot = low.rfind(".lua.");
+  if (dot != std::string::npos && dot > 0) return name.substr(0, dot) + ".lua";
+  return "";
+}
+
+// "the submission holds no .lua file": with what it holds instead, and the fix.
+std::string noLuaFile(const Lab& lab, const std::string& shown, const std::vector<std::string>& others) {
+  std::string message = shown + ": the submission holds no .lua file";
+  if (others.empty()) return message + " (it is empty; expected your solution, e.g. " + lab.id + ".lua)";
+  std::string found, fix;
+  for (const std::string& o : others) {
+    found += (found.empty() ? "" : ", ") + escapeName(o);
+    const std::string meant = meantAsLua(o);
+    if (fix.empty() && !meant.empty())
+      fix = "rename " + escapeName(fs::path(o).filename().string()) + " to " + escapeName(meant) +
+            " (solutions end in .lua, in lower case) and submit again";
+  }
+  return message + "; found: " + found + (others.size() >= 20 ? ", ..." : "") + "; " +
+         (fix.empty() ? "expected your solution, e.g. " + lab.id + ".lua" : fix);
 }
 
 }  // namespace
@@ -108,14 +141,12 @@ std::string findSolutionFile(const Lab& lab, const std::string& submission) {
     if (errno == ELOOP || errno == ENOTDIR) refuse(shown, S_IFLNK, "a folder");
     throw std::runtime_error("cannot read " + shown + ": " + std::strerror(errno));
   }
-  Walk w{shown, {}, 0};
+  Walk w{shown, {}, {}, 0};
   walk(fd, "", 0, w);
   std::sort(w.lua.begin(), w.lua.end());
   const fs::path base(submission);
   if (w.lua.size() == 1) return (base / w.lua[0]).string();
-  if (w.lua.empty())
-    throw std::runtime_error(shown + ": the submission holds no .lua file (expected your solution, e.g. " + lab.id +
-                             ".lua)");
+  if (w.lua.empty()) throw std::runtime_error(noLuaFile(lab, shown, w.others));
   // Several: prefer the one named like the lab or the starter, then solution.lua.
   std::vector<std::string> preferred = {lab.id + ".lua", "solution.lua"};
   if (!lab.starter.empty()) preferred.insert(preferred.begin() + 1, fs::path(lab.starter).filename().string());
@@ -143,6 +174,30 @@ Solution readSubmission(const Lab& lab, const std::string& submission) {
   return s;
 }
 
+namespace {
+
+// Entries sorted by student name, those that share one merged into a single refused entry.
+std::vector<ClassEntry> mergeSameStudent(std::vector<ClassEntry> sorted) {
+  std::vector<ClassEntry> out;
+  for (std::size_t i = 0; i < sorted.size();) {
+    std::size_t j = i + 1;
+    while (j < sorted.size() && sorted[j].student == sorted[i].student) ++j;
+    ClassEntry e = sorted[i];
+    if (j - i > 1) {
+      std::string names;
+      for (std::size_t k = i; k < j; ++k)
+        names += (k == i ? "" : k + 1 == j ? " and " : ", ") + shownPath(sorted[k].path);
+      e.refusal = std::to_string(j - i) + " submissions under the one student name '" + e.student + "' (" + names +
+                  "): not graded; keep one of them (or rename one) and grade the class again";
+    }
+    out.push_back(std::move(e));
+    i = j;
+  }
+  return out;
+}
+
+}  // namespace
+
 std::vector<ClassEntry> listClass(const std::string& folder) {
   std::vector<ClassEntry> out;
   std::error_code ec;
@@ -156,12 +211,12 @@ std::vector<ClassEntry> listClass(const std::string& folder) {
     if (regular && !lua) continue;  // a README, the class list, ...: not a student
     // Links and special files are students too: their rows say why they were refused.
     const std::string student = lua && !folderEntry ? e.path().stem().string() : name;
-    out.push_back({student, escapeName(student), e.path().string()});
+    out.push_back({student, escapeName(student), e.path().string(), ""});
   }
   std::sort(out.begin(), out.end(), [](const ClassEntry& a, const ClassEntry& b) {
-    return a.name != b.name ? a.name < b.name : a.path < b.path;
+    return a.student != b.student ? a.student < b.student : a.path < b.path;
   });
-  return out;
+  return mergeSameStudent(std::move(out));
 }
 
 }  // namespace osclab::grader

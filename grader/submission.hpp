@@ -36,14 +36,19 @@ std::string shownPath(const std::string& path);
 /// One student of a class folder.
 struct ClassEntry {
   std::string name;     // the folder's name, or the file's without .lua, as on disk (output folders)
-  std::string student;  // the name as shown: escaped
+  std::string student;  // the name as shown: escaped; unique in a class (each output file's name)
   std::string path;     // folder/name
+  /// Not empty: the entry is not graded, for this reason (two submissions under one student
+  /// name, such as alice/ and alice.lua: which one is alice's work is the instructor's call).
+  std::string refusal;
 };
 
 /// The students of a class folder, sorted by name: each subfolder, each .lua file, and each
 /// symbolic link, FIFO, socket or device (graded as refused, so the instructor sees it). Names
 /// starting with '.' and other regular files are left out. The folder itself is the instructor's
-/// and may be reached through a link.
+/// and may be reached through a link. Every student name appears once: entries that would share
+/// one (`alice/` and `alice.lua`, or names that escape alike) make one entry with a refusal
+/// naming them all, so no two rows and no two output files have one name.
 std::vector<ClassEntry> listClass(const std::string& folder);
 
 }  // namespace osclab::grader

@@ -192,8 +192,9 @@ local GAINS = { stiffness = { 300, 300 }, damping = { 25, 25 }, joint_damping = 
 local function params(extra) return kit.merge(GAINS, extra) end
 
 local function jacobian_check(out, _, c)
-  return osclab.expect.at_most(out.deviation, c.tolerance,
-                               "largest ||J - J_closed_form|| (worst at " .. out.worst .. ")")
+  -- No worst case when every case is exact (each deviation 0): say so rather than "(worst at )".
+  local where = out.worst ~= "" and "worst at " .. out.worst or "0 in every case"
+  return osclab.expect.at_most(out.deviation, c.tolerance, "largest ||J - J_closed_form|| (" .. where .. ")")
 end
 
 local function singular_y_check(out, _, c)

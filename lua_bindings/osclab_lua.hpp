@@ -57,6 +57,18 @@ void nameFunction(lua_State* L, int idx, const std::string& name);
 /// error raised in `from`. Contexts are copied as new contexts over the same ControlContext.
 void copyValue(lua_State* from, int idx, lua_State* to, int maxDepth = 8, int maxItems = 100000);
 
+// ---- Whose value a binding refused ------------------------------------------------------------
+
+/// A bound function that refuses an argument ("bad argument #2 to ...") or a Lua controller whose
+/// returned torques are not a vector of the plant's size notes the refused value -- and for
+/// torques the function that returned them -- in the state's registry before raising. The grader
+/// asks whose value it was by identity (grader/runner.cpp: a value the solution returned is the
+/// solution's mistake), never by the error's text. pushRefusal pushes the value and the function
+/// of the latest note (nil, nil when there is none); clearRefusal forgets it (the lab caught the
+/// error, or a new run starts).
+void pushRefusal(lua_State* L);
+void clearRefusal(lua_State* L);
+
 // ---- Results and plots (the plot functions live in wrap_plot.cpp over plot/) ---------------
 
 /// What osclab.simulate returns to Lua: the run, what was simulated, and a label for legends.

@@ -5,6 +5,7 @@
 #include <cstdio>
 
 #include "lua_bindings/matrix.hpp"
+#include "lua_bindings/osclab_lua.hpp"
 
 namespace osclab::lua {
 
@@ -109,6 +110,42 @@ void setFunctions(lua_State* L, const luaL_Reg* fns) {
     lua_pushcfunction(L, fns->func);
     lua_setfield(L, -2, fns->name);
   }
+}
+
+// ---- Refused values ----------------------------------------------------------------------------
+
+namespace {
+constexpr const char* kRefusal = "osclab.refusal";  // registry: { [1] = value, [2] = producer }
+}
+
+void noteRefusal(lua_State* L, int valueIdx, int producerIdx) {
+  if (valueIdx) valueIdx = lua_absindex(L, valueIdx);
+  if (producerIdx) producerIdx = lua_absindex(L, producerIdx);
+  lua_createtable(L, 2, 0);
+  if (valueIdx) lua_pushvalue(L, valueIdx);
+  else lua_pushnil(L);
+  lua_rawseti(L, -2, 1);
+  if (producerIdx) lua_pushvalue(L, producerIdx);
+  else lua_pushnil(L);
+  lua_rawseti(L, -2, 2);
+  lua_setfield(L, LUA_REGISTRYINDEX, kRefusal);
+}
+
+void pushRefusal(lua_State* L) {
+  if (lua_getfield(L, LUA_REGISTRYINDEX, kRefusal) != LUA_TTABLE) {
+    lua_pop(L, 1);
+    lua_pushnil(L);
+    lua_pushnil(L);
+    return;
+  }
+  lua_rawgeti(L, -1, 1);
+  lua_rawgeti(L, -2, 2);
+  lua_remove(L, -3);
+}
+
+void clearRefusal(lua_State* L) {
+  lua_pushnil(L);
+  lua_setfield(L, LUA_REGISTRYINDEX, kRefusal);
 }
 
 // ---- Option tables ---------------------------------------------------------------------------

@@ -36,7 +36,13 @@ class LuaError : public std::runtime_error {
   using std::runtime_error::runtime_error;
 };
 
-/// Calls F; a C++ exception it throws becomes a Lua error raised after the catch block.
+/// Notes in L's registry the value at valueIdx that a binding refused, and the function that
+/// returned it (producerIdx), replacing any earlier note (osclab_lua.hpp, pushRefusal). An index
+/// of 0 notes nil (an argument that was not given, no producer).
+void noteRefusal(lua_State* L, int valueIdx, int producerIdx);
+
+/// Calls F; a C++ exception it throws becomes a Lua error raised after the catch block. A
+/// refused argument (ArgError) is noted (noteRefusal) before the error is raised.
 template <int (*F)(lua_State*)>
 int wrap(lua_State* L) {
   int kind = 0, arg = 0;
@@ -54,7 +60,10 @@ int wrap(lua_State* L) {
     lua_pushliteral(L, "unknown C++ exception");
   }
   // Here the try block's objects are destroyed: longjmp is safe.
-  if (kind == 1) return luaL_argerror(L, arg, lua_tostring(L, -1));
+  if (kind == 1) {
+    noteRefusal(L, arg > 0 && arg < lua_gettop(L) ? arg : 0, 0);  // the message is on top
+    return luaL_argerror(L, arg, lua_tostring(L, -1));
+  }
   return luaL_error(L, "%s", lua_tostring(L, -1));
 }
 

@@ -20,7 +20,7 @@ const TypeInfo kContextType{"osclab.Context", "Context"};
 namespace {
 
 enum Field : int {
-  F_t = 1, F_q, F_qd, F_q_d, F_qd_d, F_qdd_d, F_x_d, F_xd_d, F_xdd_d, F_gains,
+  F_t = 1, F_dt, F_q, F_qd, F_q_d, F_qd_d, F_qdd_d, F_x_d, F_xd_d, F_xdd_d, F_gains,
   F_M, F_Cqd, F_g, F_J, F_Jdqd, F_x, F_xdot, F_Lambda, F_manipulability, F_condition, F_dof,
   F_task_dim, F_friction, F_p, F_R, F_joint_positions,
   F_inverse_dynamics, F_forward_dynamics, F_report, F_jdot_qd,
@@ -28,7 +28,7 @@ enum Field : int {
 };
 
 const char* const kFieldNames[F_count] = {
-    "", "t", "q", "qd", "q_d", "qd_d", "qdd_d", "x_d", "xd_d", "xdd_d", "gains",
+    "", "t", "dt", "q", "qd", "q_d", "qd_d", "qdd_d", "x_d", "xd_d", "xdd_d", "gains",
     "M", "Cqd", "g", "J", "Jdqd", "x", "xdot", "Lambda", "manipulability", "condition", "dof",
     "task_dim", "friction", "p", "R", "joint_positions",
     "inverse_dynamics", "forward_dynamics", "report", "jdot_qd"};
@@ -53,6 +53,7 @@ std::string meantField(const std::string& key) {
       {"jacobian", "J"},     {"mass_matrix", "M"},   {"H", "M"},            {"C", "Cqd"},
       {"Cq", "Cqd"},         {"coriolis", "Cqd"},    {"G", "g"},            {"gravity", "g"},
       {"Hx", "Lambda"},      {"lambda", "gains.lambda' or 'Lambda"},   {"time", "t"},         {"n", "dof"},
+      {"h", "dt"},           {"Ts", "dt"},
       {"gain", "gains"},     {"kp", "gains.kp"},     {"kv", "gains.kv"},    {"kd", "gains.kd"},
   };
   for (const auto& a : kAliases)
@@ -202,6 +203,7 @@ int contextIndex(lua_State* L) {  // upvalue 1: name -> field id
   const Model& m = ctx->model;
   switch (id) {
     case F_t: lua_pushnumber(L, ctx->t); return 1;
+    case F_dt: lua_pushnumber(L, ctx->dt); return 1;
     case F_q: pushVector(L, ctx->q); return 1;
     case F_qd: pushVector(L, ctx->qd); return 1;
     case F_q_d: pushOrNil(L, ctx->desired.q); return 1;
@@ -487,7 +489,8 @@ int LuaFunctionController::callProtected(lua_State* L) {
   lua_rawgeti(L, LUA_REGISTRYINDEX, self->contextRef_);
   bind(static_cast<LuaContext*>(lua_touserdata(L, -1)), *self->ctx_);
   lua_call(L, 1, 1);
-  if (MatrixData* v = testVector(L, -1)) {  // the common case: no conversion
+  const auto n = self->ctx_->q.size();
+  if (MatrixData* v = testVector(L, -1); v && v->rows == static_cast<lua_Integer>(n)) {  // the common case: no conversion
     self->tau_ = v->vec();
     return 0;
   }
@@ -498,11 +501,17 @@ int LuaFunctionController::callProtected(lua_State* L) {
     if (!ok) {
       if (lua_isnil(L, -1)) error = "nothing (nil)";
       else if (error.rfind("vector expected, got ", 0) == 0) error = error.substr(21);
-      self->error_ = cat("controller '", self->name_, "' returned ", error, ", expected a vector of ",
-                         self->ctx_->q.size(), " joint torques");
+      self->error_ = cat("controller '", self->name_, "' returned ", error, ", expected a vector of ", n,
+                         " joint torques");
+    } else if (self->tau_.size() != static_cast<Eigen::Index>(n)) {
+      ok = false;
+      self->error_ = cat("controller '", self->name_, "' returned ", self->tau_.size(), " torques, expected ", n);
     }
   }
   if (!ok) {
+    // The refused torques and the function that returned them: whose mistake it is, by identity.
+    lua_rawgeti(L, LUA_REGISTRYINDEX, self->functionRef_);
+    noteRefusal(L, -2, -1);
     lua_pushstring(L, self->error_.c_str());
     return lua_error(L);
   }

@@ -313,6 +313,8 @@ TEST_CASE("SIGINT mid-batch: finished rows kept, the rest interrupted, no tempor
     } else {
       CHECK(csv[i][4] == "interrupted");
       CHECK_THAT(csv[i][5], Contains("interrupted (SIGINT)"));
+      CHECK(csv[i][2].empty());  // no verdict: no score, never a 0 an import would record
+      for (std::size_t k = 6; k < csv[i].size(); ++k) CHECK(csv[i][k].empty());
     }
   }
   CHECK(entriesOf(tmp.path.string()).empty());  // no /tmp/osclab-grade-*, no references.json

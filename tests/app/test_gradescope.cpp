@@ -8,6 +8,7 @@
 #include <nlohmann/json.hpp>
 
 #include <regex>
+#include <sstream>
 
 #include "run.hpp"
 
@@ -41,15 +42,15 @@ struct Autograder {
                   "' && cp run_autograder ../run_autograder") == 0);
   }
 
-  /// Runs the COPY ROOT/run_autograder from an unrelated folder with `file` as the only submitted
-  /// file; returns results.json. `env` adds assignments (OSCLAB_BIN is the build's osclab unless set).
+  /// Runs the COPY ROOT/run_autograder from ROOT, as Gradescope does, with `file` as the only
+  /// submitted file; returns results.json. `env` adds assignments (OSCLAB_BIN is the build's osclab unless set).
   nlohmann::json grade(const std::string& file, const std::string& env = "", std::string* printed = nullptr) {
     REQUIRE(shell("rm -rf '" + root + "/submission' '" + root + "/results' && mkdir -p '" + root + "/submission' '" + root +
                   "/results'") == 0);
     if (!file.empty()) writeText(root + "/submission/" + fs::path(file).filename().string(), readText(file));
     const std::string vars = "OSCLAB_AUTOGRADER_ROOT='" + root + "' " +
                              (env.find("OSCLAB_BIN=") == std::string::npos ? "OSCLAB_BIN='" + std::string(OSCLAB_EXE) + "' " : "") + env;
-    Result r = runProgram(root + "/run_autograder", "", dir.path.string(), vars);
+    Result r = runProgram(root + "/run_autograder", "", root, vars);
     INFO(r.out << r.err);
     CHECK(r.code == 0);  // Gradescope reads results.json; run_autograder itself never fails
     if (printed) *printed = r.out + r.err;
@@ -121,11 +122,13 @@ TEST_CASE("run_autograder, copied to the autograder root as Gradescope does, gra
     CHECK(j["score"].get<double>() < sumOfMaxScores(j));
     CHECK(j["extra_data"]["graded"] == true);
   }
-  SECTION("an empty submission is the student's: not graded, no grader error") {
+  SECTION("an empty submission is the student's: not graded, no grader error, said once") {
     const auto j = ag.grade("");
     CHECK(j["score"] == 0);
     CHECK(j["extra_data"]["graded"] == false);
     CHECK_FALSE(j["extra_data"].contains("grader_error"));
+    CHECK(j["tests"].empty());  // not one identical failed test per check
+    CHECK_THAT(j["output"].get<std::string>(), Contains("Not graded: submission: the submission holds no .lua file"));
   }
 }
 
@@ -282,4 +285,67 @@ TEST_CASE("gradescope refuses a lab without a reference solution, saying so", "[
   CHECK(r.code == 2);
   CHECK_THAT(r.err, Contains("reference solution is not declared"));
   CHECK_FALSE(std::filesystem::exists(dir / "a.zip"));
+}
+
+TEST_CASE("the zip's README says what the bundle is, and its recipe grades in Gradescope's layout", "[app][gradescope]") {
+  TempDir dir;
+  const std::string zip = dir / "autograder.zip";
+  Result made = runOsclab("gradescope '" + kLab04 + "' -o '" + zip + "'");
+  REQUIRE(made.code == 0);
+  REQUIRE(shell("cd '" + dir.path.string() + "' && unzip -q -o autograder.zip README.md") == 0);
+  const std::string readme = readText(dir / "README.md");
+  CHECK_THAT(readme, Contains("Made by `osclab gradescope` for the lab `course/labs/04_inverse_jacobian.lua`") &&
+                         Contains("`setup.sh`") && Contains("`run_autograder`") &&
+                         Contains("- `course/solutions/04_inverse_jacobian.lua`") && Contains("`osclab/`"));
+  // The recipe as printed, with this test's zip, a solution and a folder standing for /autograder.
+  std::smatch m;
+  REQUIRE(std::regex_search(readme, m, std::regex("```sh\n([\\s\\S]*?)```")));
+  const std::string solution = std::string(OSCLAB_SOURCE_TREE) + "/solutions/04_inverse_jacobian.lua";
+  std::istringstream lines(m[1].str());
+  std::string recipe, line;
+  int set = 0;
+  while (std::getline(lines, line)) {
+    if (line.rfind("zip=", 0) == 0) line = "zip='" + zip + "'", ++set;
+    else if (line.rfind("solution=", 0) == 0) line = "solution='" + solution + "'", ++set;
+    else if (line.rfind("ag=", 0) == 0) line = "ag='" + (dir / "ag") + "'", ++set;
+    recipe += line + "\n";
+  }
+  CHECK(set == 3);
+  writeText(dir / "recipe.sh", recipe);
+  Result ran = runProgram("/bin/bash", "'" + (dir / "recipe.sh") + "'", dir.path.string(),
+                          "OSCLAB_BIN='" + std::string(OSCLAB_EXE) + "'");
+  INFO(recipe << ran.out << ran.err);
+  REQUIRE(ran.code == 0);
+  const auto j = nlohmann::json::parse(readText(dir / "ag/results/results.json"));
+  CHECK(j["score"].get<double>() == Approx(sumOfMaxScores(j)).margin(1e-9));
+  // Run from the autograder root: the submission is named as Gradescope's run names it.
+  CHECK_THAT(j["output"].get<std::string>(), Contains("Submission: submission/04_inverse_jacobian.lua"));
+}
+
+TEST_CASE("the bundle ships what the lab needs: its helpers, not the folder's other labs", "[app][gradescope]") {
+  TempDir course;
+  // A lab that loads a shared helper relative to its own file, beside next week's lab.
+  writeText(course / "labs/common.lua", "return { target = function() return 5 end }\n");
+  writeText(course / "labs/12_next_week.lua", "error('next week')\n");
+  writeText(course / "labs/11_helped.lua", R"lua(
+local here = debug.getinfo(1, "S").source:match("^@(.*/)") or "./"
+local common = dofile(here .. "common.lua")
+return osclab.lab{
+  id = "11_helped", title = "Helped", solution = "../solutions/11_helped.lua",
+  functions = { { name = "add", result = "number", receives = "a, b", returns = "a + b" } },
+  experiments = { { name = "sum", uses = { "add" }, run = function(s) return { sum = s.add(2, 3) } end } },
+  checks = { { name = "adds", experiment = "sum", points = 2,
+               check = function(out) return osclab.expect.near(out.sum, common.target(), 1e-12, "add(2, 3)") end } },
+}
+)lua");
+  writeText(course / "solutions/11_helped.lua", "local M = {}\nfunction M.add(a, b) return a + b end\nreturn M\n");
+  Autograder ag(course / "labs/11_helped.lua");
+  CHECK(fs::exists(ag.root + "/source/course/labs/11_helped.lua"));
+  CHECK(fs::exists(ag.root + "/source/course/labs/common.lua"));
+  CHECK(fs::exists(ag.root + "/source/course/solutions/11_helped.lua"));
+  CHECK_FALSE(fs::exists(ag.root + "/source/course/labs/12_next_week.lua"));
+  const auto j = ag.grade(course / "solutions/11_helped.lua");
+  INFO(j.dump(2));
+  CHECK(j["score"] == 2);
+  CHECK(j["extra_data"]["status"] == "graded");
 }

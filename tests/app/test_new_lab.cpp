@@ -2,6 +2,8 @@
 #include <catch2/catch.hpp>
 
 #include <nlohmann/json.hpp>
+#include <regex>
+#include <set>
 
 #include "run.hpp"
 
@@ -45,4 +47,29 @@ TEST_CASE("new-lab refuses to overwrite and checks the name", "[app][new-lab]") 
   Result bad = runOsclab("new-lab 'a b'", course.path.string());
   CHECK(bad.code == 2);
   CHECK_THAT(bad.err, Contains("NAME: expected letters, digits, '_' and '-'") && Contains("got 'a b'"));
+}
+
+TEST_CASE("every osclab type a starter, solution or template annotates with is defined in docs/osclab.meta.lua",
+          "[app][new-lab][docs]") {
+  // An editor with the Lua language server reads these annotations against osclab.meta.lua: an
+  // undefined type (osclab.Vector for osclab.Vec) gives the student no completion and a warning.
+  const std::string root = OSCLAB_SOURCE_TREE;
+  const std::string meta = readText(root + "/docs/osclab.meta.lua");
+  std::set<std::string> defined;
+  const std::regex definition(R"(---@(?:class|alias)\s+(osclab(?:\.\w+)?))");
+  for (auto it = std::sregex_iterator(meta.begin(), meta.end(), definition); it != std::sregex_iterator(); ++it)
+    defined.insert((*it)[1]);
+  REQUIRE(defined.count("osclab.Vec"));
+  const std::regex use(R"(---@(?:param|return|type|field)\b[^\n]*?\b(osclab\.[A-Z]\w*))");
+  std::size_t uses = 0;
+  for (const char* folder : {"app/templates", "starters", "solutions"})
+    for (const auto& e : std::filesystem::directory_iterator(root + "/" + folder)) {
+      if (e.path().extension() != ".lua") continue;
+      const std::string text = readText(e.path().string());
+      for (auto it = std::sregex_iterator(text.begin(), text.end(), use); it != std::sregex_iterator(); ++it, ++uses) {
+        INFO(e.path().string() << ": " << (*it)[0]);
+        CHECK(defined.count((*it)[1]));
+      }
+    }
+  CHECK(uses > 10);  // the annotations were found at all
 }

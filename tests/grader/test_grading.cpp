@@ -151,6 +151,26 @@ TEST_CASE("grading the same submission twice gives identical results apart from 
   }
 }
 
+TEST_CASE("a submission with no .lua file is told what it holds and how to fix it", "[grading]") {
+  auto lab = Lab::load(fixture("mini_lab.lua"));
+  TempDir dir;
+  CHECK_THROWS_WITH(findSolutionFile(*lab, dir.path.string()),
+                    Contains("holds no .lua file (it is empty; expected your solution, e.g. mini_lab.lua)"));
+  osclab::test::writeText(dir / "lab11_final.LUA", "return {}");
+  CHECK_THROWS_WITH(findSolutionFile(*lab, dir.path.string()),
+                    Contains("holds no .lua file; found: lab11_final.LUA; rename lab11_final.LUA to lab11_final.lua"));
+  TempDir txt;
+  osclab::test::writeText(txt / "03_jacobian_transpose.lua.txt", "return {}");
+  osclab::test::writeText(txt / "notes.pdf", "%PDF");
+  CHECK_THROWS_WITH(findSolutionFile(*lab, txt.path.string()),
+                    Contains("found: 03_jacobian_transpose.lua.txt, notes.pdf; rename 03_jacobian_transpose.lua.txt "
+                             "to 03_jacobian_transpose.lua"));
+  TempDir other;
+  osclab::test::writeText(other / "report.pdf", "%PDF");
+  CHECK_THROWS_WITH(findSolutionFile(*lab, other.path.string()),
+                    Contains("found: report.pdf; expected your solution, e.g. mini_lab.lua"));
+}
+
 TEST_CASE("a submission folder: its only .lua file, or the one named after the lab", "[grading]") {
   auto lab = Lab::load(fixture("mini_lab.lua"));
   TempDir dir;

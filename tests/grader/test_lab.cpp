@@ -118,11 +118,36 @@ TEST_CASE("lab script errors name the file, the line or field, what was expected
     CHECK_THROWS_WITH(Lab::load(p), Contains("visibility: expected \"visible\", \"hidden\"") && Contains("got \"secret\""));
   }
   SECTION("function points that disagree with the checks' points") {
+    // docs/authoring.md: a function's points are those of the checks on the experiments that
+    // use it; functions sharing experiments declare all or none, and agree together.
     const std::string p = dir / "lab.lua";
-    writeText(p, "return osclab.lab{ id = 't', title = 'T', functions = { { name = 'f', points = 5 } },\n" +
-                     std::string(kExperiment) +
-                     "checks = { { name = 'c', experiment = 'e', points = 2, check = function(o) return true end } } }\n");
-    CHECK_THROWS_WITH(Lab::load(p), Contains("the functions declare 5 points in all but the checks give 2"));
+    auto lab = [&](const std::string& functions, const std::string& uses, double checkPoints) {
+      writeText(p, "return osclab.lab{ id = 't', title = 'T', functions = { " + functions + " },\n"
+                   "experiments = { { name = 'e', uses = { " + uses + " }, run = function(s, p) return { x = 1 } end },\n"
+                   "                { name = 'free', run = function(s, p) return { x = 1 } end } },\n"
+                   "checks = { { name = 'c', experiment = 'e', points = " + std::to_string(checkPoints) +
+                   ", check = function(o) return true end },\n"
+                   "           { name = 'other', experiment = 'free', points = 4, check = function(o) return true end } } }\n");
+      return p;
+    };
+    // One function: declared 5, its experiment's checks give 2 (the 4 points of 'free' use no function).
+    CHECK_THROWS_WITH(Lab::load(lab("{ name = 'f', points = 5 }", "'f'", 2)),
+                      Contains("lab.lua: functions[1].points: 'f' declares 5 points, but the checks on e give 2"));
+    CHECK_NOTHROW(Lab::load(lab("{ name = 'f', points = 2 }", "'f'", 2)));
+    CHECK(Lab::load(lab("{ name = 'f', points = 2 }", "'f'", 2))->totalPoints() == 6);
+    // A function no experiment uses can only declare 0.
+    CHECK_THROWS_WITH(Lab::load(lab("{ name = 'f', points = 1 }, { name = 'g' }", "'g'", 2)),
+                      Contains("'f' declares 1 point, but no experiment uses it"));
+    // Two functions sharing the experiment: their points together.
+    CHECK_NOTHROW(Lab::load(lab("{ name = 'f', points = 1.5 }, { name = 'g', points = 0.5 }", "'f', 'g'", 2)));
+    CHECK_THROWS_WITH(Lab::load(lab("{ name = 'f', points = 2 }, { name = 'g', points = 1 }", "'f', 'g'", 2)),
+                      Contains("functions[1].points: 'f' and 'g' share experiments and declare 3 points together, "
+                               "but the checks on e give 2"));
+    // ... all or none.
+    CHECK_THROWS_WITH(Lab::load(lab("{ name = 'f', points = 2 }, { name = 'g' }", "'f', 'g'", 2)),
+                      Contains("'f' declares points but 'g' does not, though they share experiments: declare points "
+                               "for all of 'f' and 'g' or for none"));
+    CHECK_NOTHROW(Lab::load(lab("{ name = 'f' }, { name = 'g' }", "'f', 'g'", 2)));
   }
   SECTION("a script that does not return osclab.lab{}") {
     const std::string p = dir / "lab.lua";

@@ -9,6 +9,7 @@
 
 #include "grader/lab.hpp"
 #include "grader/practice.hpp"
+#include "grader/runner.hpp"
 #include "support.hpp"
 
 extern "C" {
@@ -93,7 +94,8 @@ TEST_CASE("a controller's wrong torques name the student's function and line", "
   const Practice p = practise("messages/lab.lua", path);
   INFO(p.out);
   const std::string at = path + ":" + std::to_string(lineOf(text, "function M.controller"));
-  CHECK_THAT(p.out, Contains("controller 'controller (" + at + ")' returned 3 torques at t = 0 s, expected 2"));
+  CHECK(p.code == 1);  // the student's torques: the student's fault, not a grader error (3)
+  CHECK_THAT(p.out, Contains("at t = 0 s: controller 'controller (" + at + ")' returned 3 torques, expected 2"));
   CHECK_THAT(p.out, !Contains("function defined at"));
 }
 
@@ -188,4 +190,26 @@ TEST_CASE("the singular poses a run met are noted under the table and in report.
   const std::string page = osclab::test::readText(out / "report.html");
   CHECK_THAT(page, Contains("line: the arm passed through a singular pose") &&
                        Contains("the arm does not move towards the target"));
+}
+
+TEST_CASE("lab 03's jacobian check names no worst case when every case is exact", "[messages][labs]") {
+  auto lab = Lab::load(fixture("../../../labs/03_jacobian_transpose.lua"));
+  int index = -1;
+  for (std::size_t i = 0; i < lab->checks.size(); ++i)
+    if (lab->checks[i].experiment == "jacobian" && index < 0) index = static_cast<int>(i);
+  REQUIRE(index >= 0);
+  auto judged = [&](const osclab::grader::Json& outcome) {
+    RunRecord run;
+    run.ok = true;
+    run.outcome = outcome;
+    return judge(*lab, index, run, nullptr);
+  };
+  const CheckVerdict exact = judged({{"deviation", 0.0}, {"worst", ""}});
+  INFO(exact.output);
+  CHECK(exact.passed);
+  CHECK_THAT(exact.output, Contains("(0 in every case)") && !Contains("worst at )"));
+  const CheckVerdict off = judged({{"deviation", 0.5}, {"worst", "q = (0.1, 0.2), l1 = 1, l2 = 1"}});
+  INFO(off.output);
+  CHECK_FALSE(off.passed);
+  CHECK_THAT(off.output, Contains("(worst at q = (0.1, 0.2), l1 = 1, l2 = 1)"));
 }

@@ -61,3 +61,30 @@ TEST_CASE("a practice run prints and writes the same with one job or several", "
   CHECK_THAT(practise(*lab, fixture("subs/missing_scale.lua"), 2).out,
              Catch::Matchers::Contains("does not define the function 'scale'"));
 }
+
+TEST_CASE("the practice header gives each function's points, 1 point in the singular", "[practice][points]") {
+  TempDir dir;
+  osclab::test::writeText(dir / "lab.lua", R"lua(
+return osclab.lab{ id = "p", title = "Points", solution = "ref.lua",
+  functions = { { name = "one", receives = "x", points = 1 }, { name = "two", receives = "x", points = 2 } },
+  experiments = { { name = "a", uses = { "one" }, run = function(s) return { y = s.one(1) } end },
+                  { name = "b", uses = { "two" }, run = function(s) return { y = s.two(1) } end } },
+  checks = { { name = "one is right", experiment = "a", points = 1, check = function(o) return o.y == 1 end },
+             { name = "two is right", experiment = "b", points = 2, check = function(o) return o.y == 2 end } } }
+)lua");
+  osclab::test::writeText(dir / "ref.lua", "local M = {}\nfunction M.one(x) return x end\nfunction M.two(x) return 2 * x end\nreturn M\n");
+  osclab::test::writeText(dir / "mine.lua", "local M = {}\nfunction M.one(x) error('no') end\nfunction M.two(x) return 2 * x end\nreturn M\n");
+  auto lab = Lab::load(dir / "lab.lua");
+  TempDir out;
+  PracticeOptions o;
+  o.solution = dir / "mine.lua";
+  o.outputDirectory = out.path.string();
+  o.jobs = 1;
+  o.report = false;
+  std::ostringstream os, err;
+  CHECK(practiceRun(*lab, o, os, err) == 1);
+  INFO(os.str() << err.str());
+  CHECK_THAT(os.str(), Catch::Matchers::Contains("implements one(x)  [1 point]\n") &&
+                           Catch::Matchers::Contains("implements two(x)  [2 points]\n") &&
+                           Catch::Matchers::Contains("this cost 1 check (1 point)"));
+}

@@ -10,6 +10,7 @@
 using namespace osclab::grader;
 using osclab::test::fixture;
 using osclab::test::TempDir;
+using osclab::test::writeText;
 using Catch::Matchers::Contains;
 using Catch::Matchers::StartsWith;
 
@@ -75,17 +76,63 @@ TEST_CASE("results.json for a grader failure still has every key, score 0 and th
   CHECK_THAT(j["output"].get<std::string>(), Contains("x.lua:3: boom"));
 }
 
-TEST_CASE("a submission that cannot be graded gets a zero for every check, saying why", "[reports][json]") {
+TEST_CASE("a submission that cannot be graded says why once, at the top, not in one failed test per check",
+          "[reports][json]") {
   auto lab = Lab::load(fixture("mini_lab.lua"));
   GradeReport r = ungradedReport(*lab, "empty/", "the submission holds no .lua file");
   const nlohmann::json j = nlohmann::json::parse(resultsJson(r));
   checkTopLevel(j);
   CHECK(j["score"] == 0);
-  CHECK(j["tests"].size() == lab->checks.size());
-  for (const auto& t : j["tests"]) {
-    CHECK(t["score"] == 0);
-    CHECK_THAT(t["output"].get<std::string>(), Contains("holds no .lua file"));
+  CHECK(j["tests"].empty());  // no check was judged
+  CHECK(j["extra_data"]["graded"] == false);
+  CHECK(j["extra_data"]["status"] == "not_graded");
+  const std::string output = j["output"].get<std::string>();
+  CHECK_THAT(output, Contains("Not graded: the submission holds no .lua file"));
+  CHECK(output.find("holds no .lua file") == output.rfind("holds no .lua file"));  // said once
+}
+
+TEST_CASE("results.json: a partially credited test has no failed status, full and zero have theirs, a 0-point "
+          "test always has one", "[reports][json]") {
+  auto lab = Lab::load(fixture("mini_lab.lua"));
+  GradeReport r = ungradedReport(*lab, "s.lua", "x");
+  r.graded = true;
+  r.status = "graded";
+  REQUIRE(r.checks.size() >= 4);
+  auto set = [&](std::size_t i, double score, double max, bool passed) {
+    r.checks[i].score = score, r.checks[i].maxScore = max, r.checks[i].passed = passed;
+  };
+  set(0, 1, 2, false);  // half right
+  set(1, 2, 2, true);
+  set(2, 0, 2, false);
+  set(3, 0, 0, false);  // informational, failed: Gradescope would count it passed without a status
+  const nlohmann::json j = nlohmann::json::parse(resultsJson(r));
+  INFO(j.dump(2));
+  CHECK_FALSE(j["tests"][0].contains("status"));  // Gradescope shows 1/2, not a red failure
+  CHECK(j["tests"][0]["score"] == 1);
+  CHECK(j["tests"][1]["status"] == "passed");
+  CHECK(j["tests"][2]["status"] == "failed");
+  CHECK(j["tests"][3]["status"] == "failed");
+}
+
+TEST_CASE("results.json's top-level visibility is the lab's, one of Gradescope's values", "[reports][json][lab]") {
+  TempDir dir;
+  auto labWith = [&](const std::string& visibility) {
+    writeText(dir / "lab.lua", "return osclab.lab{ id = 't', title = 'T', " + visibility +
+                                   " functions = { { name = 'f' } },\n"
+                                   "experiments = { { name = 'e', run = function(s, p) return { x = 1 } end } },\n"
+                                   "checks = { { name = 'c', experiment = 'e', points = 1, check = function(o) return true end } } }\n");
+    return Lab::load(dir / "lab.lua");
+  };
+  for (const char* v : {"visible", "hidden", "after_due_date", "after_published"}) {
+    auto lab = labWith(std::string("visibility = '") + v + "',");
+    const nlohmann::json j = nlohmann::json::parse(resultsJson(ungradedReport(*lab, "s.lua", "x")));
+    CHECK(j["visibility"] == v);
+    CHECK(GradeReport::fromJson(ungradedReport(*lab, "s.lua", "x").toJson()).visibility == v);  // batch transport
   }
+  CHECK(nlohmann::json::parse(resultsJson(ungradedReport(*labWith(""), "s.lua", "x")))["visibility"] == "visible");
+  CHECK_THROWS_WITH(labWith("visibility = 'after_deadline',"),
+                    Contains("lab.lua: osclab.lab.visibility: expected \"visible\", \"hidden\"") &&
+                        Contains("got \"after_deadline\""));
 }
 
 TEST_CASE("JUnit XML is well formed with points in properties", "[reports][junit]") {

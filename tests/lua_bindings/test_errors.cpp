@@ -149,8 +149,8 @@ TEST_CASE("a Lua controller's errors name the function and the sample time", "[l
   lua.run("arm = osclab.two_link_arm()\n"
           "function run(f) return osclab.simulate{ plant = arm, controller = f, duration = 0.01, rate = 100 } end");
   CHECK_THROWS_WITH(lua.run("run(function(ctx) return vec{1, 2, 3} end)"),
-                    "snippet:2: simulate: run aborted: controller 'function defined at snippet:1' returned 3 torques "
-                    "at t = 0 s, expected 2");
+                    "snippet:2: simulate: run aborted at t = 0 s: controller 'function defined at snippet:1' returned 3 "
+                    "torques, expected 2");
   CHECK_THROWS_WITH(lua.run("run(function(ctx) if ctx.t > 0 then return vec{0/0, 0} end return vec{0, 0} end)"),
                     Contains("run aborted: controller 'function defined at snippet:1' returned a non-finite torque "
                              "(tau1 = ") && EndsWith(") at t = 0.01 s"));
@@ -169,7 +169,7 @@ TEST_CASE("a Lua controller's errors name the function and the sample time", "[l
                     Contains("raised an error: snippet:1: size mismatch in matrix 2x2 * vector(3): 2 columns against 3 rows"));
   // Named by its table's name, or by the global that holds it.
   CHECK_THROWS_WITH(lua.run("run{ name = 'my_law', torque = function(ctx) return vec{1} end }"),
-                    Contains("controller 'my_law' returned 1 torques at t = 0 s, expected 2"));
+                    Contains("at t = 0 s: controller 'my_law' returned 1 torques, expected 2"));
   CHECK_THROWS_WITH(lua.run("function broken_law(ctx) return nil end; run(broken_law)"),
                     Contains("controller 'broken_law' returned nothing (nil)"));
   CHECK_THROWS_WITH(lua.run("run{ torque = 5 }"),

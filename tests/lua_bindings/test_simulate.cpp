@@ -155,7 +155,7 @@ TEST_CASE("the context holds the sample and the model's queries", "[lua][context
       q0 = {0.3, 0.9}, qd0 = {0.5, -0.7}, gains = { kp = 5, nested = { a = {1, 2} } },
       trajectory = osclab.quintic{ from = {0.3, 0.9}, to = {0.5, 0.2}, duration = 1 },
       controller = function(ctx)
-        seen[#seen + 1] = { t = ctx.t, q = ctx.q, qd = ctx.qd, q_d = ctx.q_d, qd_d = ctx.qd_d, qdd_d = ctx.qdd_d,
+        seen[#seen + 1] = { t = ctx.t, dt = ctx.dt, q = ctx.q, qd = ctx.qd, q_d = ctx.q_d, qd_d = ctx.qd_d, qdd_d = ctx.qdd_d,
           x_d = ctx.x_d, M = ctx.M, M2 = ctx.M, Cqd = ctx.Cqd, g = ctx.g, J = ctx.J, Jdqd = ctx.Jdqd,
           x = ctx.x, xdot = ctx.xdot, Lambda = ctx.Lambda, w = ctx.manipulability, c = ctx.condition,
           dof = ctx.dof, kp = ctx.gains.kp, a2 = ctx.gains.nested.a[2],
@@ -173,6 +173,7 @@ TEST_CASE("the context holds the sample and the model's queries", "[lua][context
     std::string s = cat("seen[", k, "].");
     double t = lua.number(s + "t");
     CHECK_THAT(t, WithinAbs((k - 1) * 0.005, 1e-15));
+    CHECK(lua.number(s + "dt") == 1.0 / 200);  // the sample period, 1 / rate
     Vec q = lua.vector(s + "q"), qd = lua.vector(s + "qd");
     model.setState(q, qd);
     TrajectoryPoint p = traj->at(t);
