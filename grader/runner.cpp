@@ -262,17 +262,22 @@ bool solutionRaised(lua_State* L, const StudentProxy& proxy) {
   return proxy.failed && caughtErrors(L) == proxy.caughtAtFailure;
 }
 
-bool solutionsValueRefused(lua_State* L, const StudentProxy& proxy) {
-  lua::pushRefusal(L);  // value, the function that returned it
-  bool theirs = isProxyFunction(L, -1, proxy);
-  const int t = lua_type(L, -2);
-  if (!theirs && proxy.returnedRef != LUA_NOREF && (t == LUA_TTABLE || t == LUA_TUSERDATA)) {
-    lua_rawgeti(L, LUA_REGISTRYINDEX, proxy.returnedRef);
-    lua_pushvalue(L, -3);
-    theirs = lua_rawget(L, -2) != LUA_TNIL;
-    lua_pop(L, 2);
-  }
+bool returnedBySolution(lua_State* L, int idx, const StudentProxy& proxy) {
+  idx = lua_absindex(L, idx);
+  const int t = lua_type(L, idx);
+  if (proxy.returnedRef == LUA_NOREF || (t != LUA_TTABLE && t != LUA_TUSERDATA)) return false;
+  lua_rawgeti(L, LUA_REGISTRYINDEX, proxy.returnedRef);
+  lua_pushvalue(L, idx);
+  const bool theirs = lua_rawget(L, -2) != LUA_TNIL;
   lua_pop(L, 2);
+  return theirs;
+}
+
+bool solutionsValueRefused(lua_State* L, const StudentProxy& proxy) {
+  lua::pushRefusal(L);  // the value, the other operand refused with it, the function that returned it
+  const bool theirs = isProxyFunction(L, -1, proxy) || returnedBySolution(L, -3, proxy) ||
+                      returnedBySolution(L, -2, proxy);
+  lua_pop(L, 3);
   return theirs;
 }
 

@@ -59,13 +59,14 @@ void copyValue(lua_State* from, int idx, lua_State* to, int maxDepth = 8, int ma
 
 // ---- Whose value a binding refused ------------------------------------------------------------
 
-/// A bound function that refuses an argument ("bad argument #2 to ...") or a Lua controller whose
-/// returned torques are not a vector of the plant's size notes the refused value -- and for
-/// torques the function that returned them -- in the state's registry before raising. The grader
-/// asks whose value it was by identity (grader/runner.cpp: a value the solution returned is the
-/// solution's mistake), never by the error's text. pushRefusal pushes the value and the function
-/// of the latest note (nil, nil when there is none); clearRefusal forgets it (the lab caught the
-/// error, or a new run starts).
+/// A bound function that refuses an argument ("bad argument #2 to ..."), a vector or matrix
+/// operation refusing its two operands (a size mismatch in `a + b`, `A * v`), or a Lua controller
+/// whose returned torques are not a vector of the plant's size notes the refused values -- and
+/// for torques the function that returned them -- in the state's registry before raising. The
+/// grader asks whose values they were by identity (grader/runner.cpp: a value the solution
+/// returned is the solution's mistake), never by the error's text. pushRefusal pushes the
+/// refused value, the other refused operand and the function of the latest note (nil where
+/// there is none); clearRefusal forgets it (the lab caught the error, or a new run starts).
 void pushRefusal(lua_State* L);
 void clearRefusal(lua_State* L);
 

@@ -118,29 +118,26 @@ namespace {
 constexpr const char* kRefusal = "osclab.refusal";  // registry: { [1] = value, [2] = producer }
 }
 
-void noteRefusal(lua_State* L, int valueIdx, int producerIdx) {
-  if (valueIdx) valueIdx = lua_absindex(L, valueIdx);
-  if (producerIdx) producerIdx = lua_absindex(L, producerIdx);
-  lua_createtable(L, 2, 0);
-  if (valueIdx) lua_pushvalue(L, valueIdx);
-  else lua_pushnil(L);
-  lua_rawseti(L, -2, 1);
-  if (producerIdx) lua_pushvalue(L, producerIdx);
-  else lua_pushnil(L);
-  lua_rawseti(L, -2, 2);
+void noteRefusal(lua_State* L, int valueIdx, int producerIdx, int otherIdx) {
+  const int indices[3] = {valueIdx ? lua_absindex(L, valueIdx) : 0, otherIdx ? lua_absindex(L, otherIdx) : 0,
+                          producerIdx ? lua_absindex(L, producerIdx) : 0};
+  lua_createtable(L, 3, 0);
+  for (int k = 0; k < 3; ++k) {
+    if (indices[k]) lua_pushvalue(L, indices[k]);
+    else lua_pushnil(L);
+    lua_rawseti(L, -2, k + 1);
+  }
   lua_setfield(L, LUA_REGISTRYINDEX, kRefusal);
 }
 
 void pushRefusal(lua_State* L) {
   if (lua_getfield(L, LUA_REGISTRYINDEX, kRefusal) != LUA_TTABLE) {
     lua_pop(L, 1);
-    lua_pushnil(L);
-    lua_pushnil(L);
+    for (int k = 0; k < 3; ++k) lua_pushnil(L);
     return;
   }
-  lua_rawgeti(L, -1, 1);
-  lua_rawgeti(L, -2, 2);
-  lua_remove(L, -3);
+  for (int k = 1; k <= 3; ++k) lua_rawgeti(L, -k, k);  // the note stays at -k below the k-1 pushed
+  lua_remove(L, -4);
 }
 
 void clearRefusal(lua_State* L) {

@@ -36,10 +36,18 @@ class LuaError : public std::runtime_error {
   using std::runtime_error::runtime_error;
 };
 
-/// Notes in L's registry the value at valueIdx that a binding refused, and the function that
-/// returned it (producerIdx), replacing any earlier note (osclab_lua.hpp, pushRefusal). An index
-/// of 0 notes nil (an argument that was not given, no producer).
-void noteRefusal(lua_State* L, int valueIdx, int producerIdx);
+/// Notes in L's registry the value at valueIdx that a binding refused, a second refused value
+/// (otherIdx: the other operand of a size mismatch) and the function that returned the first
+/// (producerIdx), replacing any earlier note (osclab_lua.hpp, pushRefusal). An index of 0 notes
+/// nil (an argument that was not given, no producer).
+void noteRefusal(lua_State* L, int valueIdx, int producerIdx, int otherIdx = 0);
+
+/// A binary operation refusing its two operands together (`a + b` of different sizes): both are
+/// noted (noteRefusal), since either may be the wrong one. Raised like LuaError.
+class OperandsRefused : public std::runtime_error {
+ public:
+  using std::runtime_error::runtime_error;
+};
 
 /// Calls F; a C++ exception it throws becomes a Lua error raised after the catch block. A
 /// refused argument (ArgError) is noted (noteRefusal) before the error is raised.
@@ -51,6 +59,9 @@ int wrap(lua_State* L) {
   } catch (const ArgError& e) {
     kind = 1;
     arg = e.arg;
+    lua_pushstring(L, e.what());
+  } catch (const OperandsRefused& e) {
+    kind = 3;
     lua_pushstring(L, e.what());
   } catch (const std::exception& e) {
     kind = 2;
@@ -64,6 +75,7 @@ int wrap(lua_State* L) {
     noteRefusal(L, arg > 0 && arg < lua_gettop(L) ? arg : 0, 0);  // the message is on top
     return luaL_argerror(L, arg, lua_tostring(L, -1));
   }
+  if (kind == 3) noteRefusal(L, 1, 0, 2);
   return luaL_error(L, "%s", lua_tostring(L, -1));
 }
 

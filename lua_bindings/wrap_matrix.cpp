@@ -357,7 +357,7 @@ int addOrSubtract(lua_State* L) {
   const char* sign = Subtract ? " - " : " + ";
   if (a.m && b.m) {
     if (a.m->rows != b.m->rows || a.m->cols != b.m->cols)
-      throw LuaError(cat("size mismatch in ", shapeOf(a), sign, shapeOf(b)));
+      throw OperandsRefused(cat("size mismatch in ", shapeOf(a), sign, shapeOf(b)));
     MatrixData* r = newResult(L, a.m->rows, a.m->cols, a.isVector || b.isVector);
     if (Subtract) r->map().noalias() = a.m->map() - b.m->map();
     else r->map().noalias() = a.m->map() + b.m->map();
@@ -387,8 +387,8 @@ int multiply(lua_State* L) {
                        ": use v:dot(w) for the dot product, v:cmul(w) element-wise, or "
                        "v * w:transpose() for the outer product"));
   if (a.m->cols != b.m->rows)
-    throw LuaError(cat("size mismatch in ", shapeOf(a), " * ", shapeOf(b), ": ", a.m->cols,
-                       " columns against ", b.m->rows, " rows"));
+    throw OperandsRefused(cat("size mismatch in ", shapeOf(a), " * ", shapeOf(b), ": ", a.m->cols,
+                              " columns against ", b.m->rows, " rows"));
   MatrixData* r = newResult(L, a.m->rows, b.m->cols, b.isVector);
   r->map().noalias() = a.m->map() * b.m->map();
   return 1;

@@ -196,6 +196,19 @@ TEST_CASE("torques a student returned that the simulation refuses are the studen
   CHECK(r.status == "runtime_error");
   REQUIRE(r.checks.size() == 1);
   CHECK_THAT(r.checks[0].output, Contains("returned 3 torques, expected 2"));
+  // The closure adding its integral term to them: the size mismatch refuses both operands of
+  // `+`, one of them the vector the student's call returned -- the student's, never a way to
+  // turn a wrong answer into "not graded".
+  Course plain;
+  makeCourse(plain, "none");
+  auto lab2 = Lab::load(plain.lab);
+  const GradeReport added = gradeAs(*lab2, plain, "three.lua",
+                                    "local M = {}\nfunction M.pd(ctx, e) return vec{ 1, 2, 3 } end\nreturn M\n");
+  INFO(added.problem);
+  CHECK_FALSE(added.graderError);
+  CHECK(added.status == "runtime_error");
+  REQUIRE(added.checks.size() == 1);
+  CHECK_THAT(added.checks[0].output, Contains("size mismatch in vector(3) + vector(2)"));
   // The reference through the same closure: graded, full marks (the closure itself is sound).
   CHECK(gradeAs(*lab, c, "ref.lua", kReference).fullMarks());
 }
