@@ -65,8 +65,10 @@ struct RunRecord {
 };
 
 /// Runs `key` of `lab` with `solution` in a forked worker. Never throws for anything the
-/// solution or the lab's experiment does. Whose fault a failure is (RunRecord::studentFault):
-/// an error raised in the solution's code, or a worker stopped (timer, CPU limit) or crashed
+/// solution or the lab's experiment does. Whose fault a failure is (RunRecord::studentFault),
+/// decided by where it came from and never by a message's text (docs/grading.md, "Whose
+/// fault"): an error raised in the solution's code (a failed call into it that the lab did not
+/// catch), a value it returned that a binding refused, or a worker stopped (timer, CPU limit) or crashed
 /// while the solution's code ran, is the student's; an error of the lab's own code, the lab's
 /// code running more than kLabInstructions VM instructions of its own, a worker that died
 /// outside the solution's code or was killed from outside (SIGKILL not ours, SIGTERM, ...) are
