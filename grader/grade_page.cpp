@@ -27,7 +27,7 @@ report::ReportPage gradePage(const Lab& lab, const GradeReport& r, const std::st
   p.solutionNote = "(graded: every check, hidden ones included)";
   for (const StudentFunction& f : lab.functions)
     p.functions.push_back(f.name + "(" + f.receives + ")" + (f.returns.empty() ? "" : " -> " + f.returns) +
-                          (f.points >= 0 ? "  [" + points(f.points) + " points]" : ""));
+                          (f.points >= 0 ? "  [" + points(f.points) + (points(f.points) == "1" ? " point]" : " points]") : ""));
   // The page may reach the student: what it says of problems and checks is what results.json shows
   // them (GradeReport::shownProblem; a hidden check by name and points only).
   const bool judged = !r.graderError && !r.interrupted;

@@ -5,6 +5,7 @@
 #include <cstdio>
 
 #include "lua_bindings/matrix.hpp"
+#include "lua_bindings/osclab_lua.hpp"
 
 namespace osclab::lua {
 
@@ -109,6 +110,39 @@ void setFunctions(lua_State* L, const luaL_Reg* fns) {
     lua_pushcfunction(L, fns->func);
     lua_setfield(L, -2, fns->name);
   }
+}
+
+// ---- Refused values ----------------------------------------------------------------------------
+
+namespace {
+constexpr const char* kRefusal = "osclab.refusal";  // registry: { [1] = value, [2] = producer }
+}
+
+void noteRefusal(lua_State* L, int valueIdx, int producerIdx, int otherIdx) {
+  const int indices[3] = {valueIdx ? lua_absindex(L, valueIdx) : 0, otherIdx ? lua_absindex(L, otherIdx) : 0,
+                          producerIdx ? lua_absindex(L, producerIdx) : 0};
+  lua_createtable(L, 3, 0);
+  for (int k = 0; k < 3; ++k) {
+    if (indices[k]) lua_pushvalue(L, indices[k]);
+    else lua_pushnil(L);
+    lua_rawseti(L, -2, k + 1);
+  }
+  lua_setfield(L, LUA_REGISTRYINDEX, kRefusal);
+}
+
+void pushRefusal(lua_State* L) {
+  if (lua_getfield(L, LUA_REGISTRYINDEX, kRefusal) != LUA_TTABLE) {
+    lua_pop(L, 1);
+    for (int k = 0; k < 3; ++k) lua_pushnil(L);
+    return;
+  }
+  for (int k = 1; k <= 3; ++k) lua_rawgeti(L, -k, k);  // the note stays at -k below the k-1 pushed
+  lua_remove(L, -4);
+}
+
+void clearRefusal(lua_State* L) {
+  lua_pushnil(L);
+  lua_setfield(L, LUA_REGISTRYINDEX, kRefusal);
 }
 
 // ---- Option tables ---------------------------------------------------------------------------
