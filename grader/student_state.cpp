@@ -28,8 +28,11 @@
 #include <cstdlib>
 #include <cstring>
 #include <cerrno>
+#include <csignal>
 #include <fcntl.h>
+#include <mutex>
 #include <sys/stat.h>
+#include <sys/syscall.h>
 #include <time.h>
 #include <unistd.h>
 #include <sstream>
@@ -67,7 +70,17 @@ using Clock = std::chrono::steady_clock;
 
 constexpr int kHookInterval = 100;           // VM instructions between hook calls (see below)
 constexpr auto kSlowInterval = std::chrono::milliseconds(5);
-constexpr auto kCpuCheckInterval = std::chrono::milliseconds(2);  // wall time between CPU-clock reads
+// The per-call CPU-time limit is counted by a timer on the thread's CPU clock: a signal every
+// kCpuTickNs of CPU time the thread uses (see onCpuTick).
+constexpr long kCpuTickNs = 10'000'000;
+// A call still running this long after its CPU-time limit (no Lua instruction, no charged work
+// and no allocation in between: a C function looping without end) ends the worker process.
+constexpr double kHardStopGraceSeconds = 1;
+// Units of work charged to the instruction budgets for what C code does (docs/sandbox.md): one
+// unit is about the time of one fast Lua instruction.
+constexpr std::size_t kBytesPerUnit = 16;     // bytes allocated (and so copied or filled)
+constexpr double kMatrixOpsPerUnit = 4;      // a product's or a decomposition's operations
+constexpr double kPatternStepsPerUnit = 4;   // a pattern's worst-case matcher steps (its bound)
 constexpr double kMaxPatternSteps = 5e7;     // matcher steps a pattern call may need at worst
 constexpr std::size_t kMaxSourceBytes = 1u << 20;  // solution files and load() chunks
 constexpr int kMaxCopyDepth = 8;
@@ -109,14 +122,18 @@ struct Sandbox {
   // Per-call limits (a "call" is also the load of the file).
   bool running = false;
   const std::string* function = nullptr;  // the function called, or nullptr while loading
-  std::int64_t instructions = 0;          // executed in this call
-  // The thread's CPU clock at the start of the call, estimated at the call's first CPU check
-  // (see checkCpu). The estimate may be negative (a worker's thread starts its CPU clock at 0 at
-  // fork), so whether it was made is a flag of its own.
-  double cpuStart = 0;
-  bool cpuStartKnown = false;
+  // Executed in this call, plus the work of C functions charged as instructions (charge()).
+  std::int64_t instructions = 0;
+  // Per-call CPU time, counted by the state's CPU timer (onCpuTick): ticks of kCpuTickNs of the
+  // thread's CPU time during this call, and whether they exceed the per-call limit.
+  volatile std::sig_atomic_t callTicks = 0;
+  volatile std::sig_atomic_t cpuOver = 0;
+  int cpuLimitTicks = 0, hardStopTicks = 0;
+  int serial = 0;            // tells this state's timer signals from other states'
+  timer_t cpuTimer{};
+  bool hasCpuTimer = false;
   Clock::time_point callStart{}, deadline{};  // deadline: the hang guard
-  Clock::time_point lastHook{}, lastCpuCheck{};
+  Clock::time_point lastHook{};
   int slowIntervals = 0;     // consecutive hook intervals slower than kSlowInterval
   double cpuAtSlowHook = -1; // the thread's CPU clock at the hook that ended the last slow interval
   std::int64_t runInstructionsUsed = 0;  // by the calls that ended (the run's total)
@@ -156,7 +173,22 @@ Impl* implOf(lua_State* L) {
 // temporary std::string is alive across the longjmp.
 void markStop(lua_State* L, Abort why, const std::string& text) { implOf(L)->stop(why, text); }
 
-// ---- Allocator: exact accounting, refusal beyond the limit -------------------------------------
+std::string limitText(Impl* I, const char* limit, const std::string& amount);
+std::string secondsText(double s);
+
+// The message of the per-call CPU-time limit; recorded as the call's stop.
+void stopForCpuTime(Impl* I) {
+  I->stop(Abort::Timeout, limitText(I, "the per-call CPU-time limit",
+                                    "used more than " + secondsText(I->limits.callCpuSeconds) +
+                                        " of CPU time"));
+}
+
+// ---- Allocator: exact accounting, refusal beyond the limit, allocation charged as work -------
+// During a call every byte allocated is charged to the instruction budgets (kBytesPerUnit per
+// unit): whatever a C function copies or builds (string.rep, table.concat, gsub's result, a
+// vector's result, a table's growth) is allocated first. After the per-call CPU-time limit every
+// allocation is refused, which unwinds even a C function that loops (and allocates) without
+// returning to a Lua instruction.
 void* sandboxAlloc(void* ud, void* ptr, std::size_t osize, std::size_t nsize) {
   Impl* I = static_cast<Impl*>(ud);
   const std::size_t old = ptr ? osize : 0;  // for ptr == NULL, osize is a type tag
@@ -165,21 +197,105 @@ void* sandboxAlloc(void* ud, void* ptr, std::size_t osize, std::size_t nsize) {
     I->used -= old;
     return nullptr;
   }
-  if (nsize > old && !I->unlimited && I->used - old + nsize > I->limits.memoryBytes) {
-    I->memoryHit = true;
-    if (I->running) I->stop(Abort::Memory, I->memoryText);  // within capacity: no allocation here
-    return nullptr;  // Lua runs an emergency collection, then raises "not enough memory"
+  if (nsize > old && !I->unlimited) {
+    if (I->used - old + nsize > I->limits.memoryBytes) {
+      I->memoryHit = true;
+      if (I->running) I->stop(Abort::Memory, I->memoryText);  // within capacity: no allocation here
+      return nullptr;  // Lua runs an emergency collection, then raises "not enough memory"
+    }
+    if (I->running) {
+      if (I->cpuOver) {
+        stopForCpuTime(I);
+        return nullptr;
+      }
+      I->instructions += static_cast<std::int64_t>((nsize - old) / kBytesPerUnit);
+    }
   }
   void* p = std::realloc(ptr, nsize);
   if (p) I->used = I->used - old + nsize;
   return p;
 }
 
+// lua::chargeWork's meter: the bindings' work (vector entries read, ...) in the student's state
+// counts like instructions. Other states (the lab's) have another allocator and are not charged.
+void meterBindingWork(lua_State* L, double units) {
+  void* ud = nullptr;
+  if (lua_getallocf(L, &ud) != sandboxAlloc) return;
+  Impl* I = static_cast<Impl*>(ud);
+  if (I->running && !I->unlimited) I->instructions += static_cast<std::int64_t>(std::min(units, 1e15));
+}
+
+// ---- The per-call CPU timer ------------------------------------------------------------------
+// Each state has a POSIX timer on the CPU clock of the thread that made it: every kCpuTickNs of
+// that thread's CPU time it signals the thread (SIGEV_THREAD_ID). The handler counts the tick
+// for the call running on this thread (tCalling) and, past the per-call limit, sets cpuOver,
+// which the hook, the charged C functions and the allocator act on. That bounds a call's CPU
+// time whether or not Lua instructions run, without reading the CPU clock (a system call of a
+// few microseconds) on a controller's per-sample path. CPU time, not wall time: load does not
+// make a call use more of it. A call that goes on kHardStopGraceSeconds beyond the limit
+// without reaching any of those checks (a C function looping without allocating) ends the
+// process if it is a worker (stopProcessOnRunawayCalls): SIGXCPU, which the grader reports as
+// the student's timeout; a process that is not a worker is left alone.
+thread_local Impl* tCalling = nullptr;
+std::atomic<bool> gStopProcessOnRunaway{false};
+std::atomic<int> gNextSerial{1};
+
+int cpuTickSignal() { return SIGRTMIN + 4; }
+
+void onCpuTick(int, siginfo_t* info, void*) {
+  Impl* I = tCalling;
+  if (!I || info->si_code != SI_TIMER || info->si_value.sival_int != I->serial) return;
+  const int ticks = I->callTicks + 1 + std::max(0, info->si_overrun);
+  I->callTicks = ticks;
+  if (ticks > I->cpuLimitTicks) I->cpuOver = 1;
+  if (ticks > I->hardStopTicks && gStopProcessOnRunaway.load(std::memory_order_relaxed)) {
+    struct sigaction dfl {};
+    dfl.sa_handler = SIG_DFL;
+    ::sigaction(SIGXCPU, &dfl, nullptr);
+    ::raise(SIGXCPU);  // async-signal-safe; SIGXCPU is not blocked here
+  }
+}
+
+void installCpuTickHandler() {
+  static std::once_flag once;
+  std::call_once(once, [] {
+    struct sigaction sa {};
+    sa.sa_sigaction = onCpuTick;
+    sa.sa_flags = SA_SIGINFO | SA_RESTART;
+    sigemptyset(&sa.sa_mask);
+    ::sigaction(cpuTickSignal(), &sa, nullptr);
+  });
+}
+
+// Starts the state's CPU timer (see above); throws if the system refuses one.
+void startCpuTimer(Impl* I) {
+  installCpuTickHandler();
+  I->serial = gNextSerial.fetch_add(1);
+  const double tick = 1e-9 * static_cast<double>(kCpuTickNs);
+  I->cpuLimitTicks = static_cast<int>(std::ceil(I->limits.callCpuSeconds / tick));
+  I->hardStopTicks = I->cpuLimitTicks + static_cast<int>(std::ceil(kHardStopGraceSeconds / tick));
+  sigevent ev{};
+  ev.sigev_notify = SIGEV_THREAD_ID;
+  ev.sigev_signo = cpuTickSignal();
+  ev.sigev_value.sival_int = I->serial;
+#ifdef sigev_notify_thread_id
+  ev.sigev_notify_thread_id = static_cast<pid_t>(::syscall(SYS_gettid));
+#else
+  ev._sigev_un._tid = static_cast<pid_t>(::syscall(SYS_gettid));
+#endif
+  if (::timer_create(CLOCK_THREAD_CPUTIME_ID, &ev, &I->cpuTimer) != 0)
+    throw std::runtime_error(std::string("cannot create the sandbox's CPU timer: ") + std::strerror(errno));
+  I->hasCpuTimer = true;
+  itimerspec period{};
+  period.it_interval.tv_nsec = period.it_value.tv_nsec = kCpuTickNs;
+  ::timer_settime(I->cpuTimer, 0, &period, nullptr);
+}
+
 // ---- Count hook: instruction budgets, CPU-time limits, hang guard -----------------------------
-// Every kHookInterval instructions. The budgets (per call, per run) count instructions and so do
-// not depend on the machine or its load; the CPU-time limits bound what the count cannot see
-// (work inside one C function); the wall-clock deadline is only a hang guard. The CPU clock is a
-// system call, so it is read every kCpuCheckInterval of wall time, not at every hook.
+// Every kHookInterval instructions. The budgets (per call, per run) count instructions (and the
+// C work charged as instructions) and so do not depend on the machine or its load; the CPU-time
+// limit bounds what the count cannot see (the CPU timer's flag, cpuOver); the wall-clock
+// deadline is only a hang guard.
 // Some instructions are slow (comparing or concatenating strings of megabytes: a few ms each at
 // the 64 MiB limit), so a limit can be overshot by at most one interval of them; a thread whose
 // intervals keep being that slow (two in a row over kSlowInterval of wall time, the second also
@@ -207,27 +323,6 @@ std::string secondsText(double s) {
   return buf;
 }
 
-// The CPU clock is a system call (microseconds on a VM), too slow to read twice per call on a
-// controller's per-sample path. So it is read only from the hook, at most every
-// kCpuCheckInterval of wall time: the first read in a call estimates the call's start as
-// cpuNow - (wall time since the call began), which can only overestimate the call's CPU time
-// (CPU time never runs faster than the wall clock), by at most the time the thread spent
-// descheduled in its first few milliseconds. Calls shorter than that are never read: their CPU
-// time counts in the worker's RLIMIT_CPU, the run's CPU-time limit.
-void checkCpu(lua_State* L, Impl* I, Clock::time_point now) {
-  const double cpuNow = threadCpuSeconds();
-  if (!I->cpuStartKnown) {
-    I->cpuStart = cpuNow - std::chrono::duration<double>(now - I->callStart).count();
-    I->cpuStartKnown = true;
-  }
-  if (cpuNow - I->cpuStart > I->limits.callCpuSeconds) {
-    I->stop(Abort::Timeout, limitText(I, "the per-call CPU-time limit",
-                                      "used more than " + secondsText(I->limits.callCpuSeconds) +
-                                          " of CPU time"));
-    raiseAbort(L, I);
-  }
-}
-
 void countHook(lua_State* L, lua_Debug*);
 
 // Switches the hook to every instruction after two slow intervals in a row, the second slow in
@@ -248,32 +343,49 @@ void watchForSlowInstructions(lua_State* L, Impl* I, Clock::time_point now) {
   }
 }
 
-void countHook(lua_State* L, lua_Debug*) {
-  Impl* I = implOf(L);
-  if (!I->running) return;
-  const int interval = lua_gethookcount(L);
-  I->instructions += interval;
+// Raises if the call has been stopped or is over a budget or its CPU-time limit.
+void checkBudgets(lua_State* L, Impl* I) {
   if (I->abort != Abort::None) raiseAbort(L, I);
   if (I->instructions > I->limits.callInstructions) {
     I->stop(Abort::Instructions,
             limitText(I, "the per-call instruction budget",
-                      "executed more than " + count(I->limits.callInstructions) + " Lua instructions"));
+                      "executed more than " + count(I->limits.callInstructions) +
+                          " Lua instructions or their worth of library work"));
     raiseAbort(L, I);
   }
   if (I->runInstructionsUsed + I->instructions > I->limits.runInstructions) {
     I->stop(Abort::Instructions,
             limitText(I, "the per-run instruction budget: all calls of this run together",
-                      "brought the run over " + count(I->limits.runInstructions) + " Lua instructions"));
+                      "brought the run over " + count(I->limits.runInstructions) +
+                          " Lua instructions or their worth of library work"));
     raiseAbort(L, I);
   }
-  const auto now = wallNow();
-  if (now - I->lastCpuCheck >= kCpuCheckInterval) {
-    I->lastCpuCheck = now;
-    checkCpu(L, I, now);
+  if (I->cpuOver) {
+    stopForCpuTime(I);
+    raiseAbort(L, I);
   }
+}
+
+// Charges `units` of work done (or about to be done) by a C function to the call's count, and
+// raises at once if that brings it over a budget.
+void charge(lua_State* L, double units) {
+  Impl* I = implOf(L);
+  if (!I->running || I->unlimited) return;
+  I->instructions += static_cast<std::int64_t>(std::min(std::max(units, 0.0), 1e15));
+  checkBudgets(L, I);
+}
+
+void countHook(lua_State* L, lua_Debug*) {
+  Impl* I = implOf(L);
+  if (!I->running) return;
+  const int interval = lua_gethookcount(L);
+  I->instructions += interval;
+  checkBudgets(L, I);
+  const auto now = wallNow();
   if (now > I->deadline) {
-    // The CPU-time limit has not stopped the call (checkCpu runs every few ms), so the thread got
-    // less than that in callWallSeconds (four times as long): the machine, not the code, is slow.
+    // The CPU-time limit has not stopped the call (the CPU timer counts every 10 ms of it), so
+    // the thread got less than that in callWallSeconds (four times as long): the machine, not
+    // the code, is slow.
     I->stop(Abort::Overloaded, "the machine was overloaded: " + (I->function ? "the call to '" + *I->function + "'" : "loading " + I->displayName) +
                                    " did not finish within " + secondsText(I->limits.callWallSeconds) +
                                    " of wall-clock time, though it had not used its " +
@@ -408,6 +520,119 @@ void refuseFinalizers(lua_State* L, int idx) {
   }
 }
 
+// ---- __index and __newindex chains, walked with every step charged ---------------------------
+// Lua follows an __index (or __newindex) that is a table inside the interpreter, up to 2000
+// tables per access, with no hook in between: one instruction, or one lookup by a C function
+// (gsub's replacement table, table.concat), could walk 2000 tables, uncounted. So a sanitised
+// copy's __index/__newindex is never the student's table itself but a C closure over it that
+// walks the chain as Lua would (raw lookups, the next table's __index), charging one unit per
+// table visited. Methods of a class (`Class.__index = Class`) are found in one step.
+constexpr int kMaxTagLoop = 2000;  // Lua's own limit (MAXTAGLOOP) on a chain's length
+
+int indexThrough(lua_State* L);
+int newindexThrough(lua_State* L);
+
+// If the value on top of the stack is one of the walkers, replaces it by the table it stands
+// for. Returns the type of what is then on top.
+int unwrapWalker(lua_State* L, lua_CFunction walker) {
+  if (lua_tocfunction(L, -1) == walker && lua_getupvalue(L, -1, 1)) lua_replace(L, -2);
+  return lua_type(L, -1);
+}
+
+// Pushes cur[key] (cur at stack index -1 is popped) as Lua's own lookup would find it.
+void indexCharged(lua_State* L, int key) {
+  for (int step = 0; step < kMaxTagLoop; ++step) {
+    charge(L, 1);
+    if (lua_type(L, -1) != LUA_TTABLE) {  // a string's or userdata's __index: Lua's, bounded
+      lua_pushvalue(L, key);
+      lua_gettable(L, -2);
+      lua_remove(L, -2);
+      return;
+    }
+    lua_pushvalue(L, key);
+    if (lua_rawget(L, -2) != LUA_TNIL || !lua_getmetatable(L, -2)) {
+      lua_remove(L, -2);
+      return;
+    }
+    lua_pushliteral(L, "__index");
+    lua_rawget(L, -2);  // [cur, nil, mt, tm]
+    const int tm = unwrapWalker(L, indexThrough);
+    lua_replace(L, -3);
+    lua_pop(L, 1);  // [cur, tm]
+    if (tm == LUA_TNIL) {
+      lua_remove(L, -2);
+      return;
+    }
+    if (tm == LUA_TFUNCTION) {
+      lua_insert(L, -2);
+      lua_pushvalue(L, key);
+      lua_call(L, 2, 1);  // the student's function (counted by the hook) or the host's
+      return;
+    }
+    lua_remove(L, -2);  // cur = tm
+  }
+  luaL_error(L, "'__index' chain too long; possibly a loop");
+}
+
+// Stores cur[key] = value (cur at -1 is popped) as Lua's own assignment would.
+void newindexCharged(lua_State* L, int key, int value) {
+  for (int step = 0; step < kMaxTagLoop; ++step) {
+    charge(L, 1);
+    if (lua_type(L, -1) != LUA_TTABLE) {
+      lua_pushvalue(L, key);
+      lua_pushvalue(L, value);
+      lua_settable(L, -3);
+      lua_pop(L, 1);
+      return;
+    }
+    lua_pushvalue(L, key);
+    const bool present = lua_rawget(L, -2) != LUA_TNIL;
+    lua_pop(L, 1);
+    int tm = LUA_TNIL;
+    if (!present && lua_getmetatable(L, -1)) {
+      lua_pushliteral(L, "__newindex");
+      lua_rawget(L, -2);
+      tm = unwrapWalker(L, newindexThrough);
+      lua_remove(L, -2);  // [cur, tm]
+      if (tm == LUA_TNIL) lua_pop(L, 1);
+    }
+    if (tm == LUA_TNIL) {
+      lua_pushvalue(L, key);
+      lua_pushvalue(L, value);
+      lua_rawset(L, -3);
+      lua_pop(L, 1);
+      return;
+    }
+    if (tm == LUA_TFUNCTION) {
+      lua_insert(L, -2);
+      lua_pushvalue(L, key);
+      lua_pushvalue(L, value);
+      lua_call(L, 3, 0);
+      return;
+    }
+    lua_remove(L, -2);  // cur = tm
+  }
+  luaL_error(L, "'__newindex' chain too long; possibly a loop");
+}
+
+// The sanitised copy's __index(t, key): the lookup continues in the student's __index table
+// (upvalue 1).
+int indexThrough(lua_State* L) {
+  lua_settop(L, 2);
+  lua_pushvalue(L, lua_upvalueindex(1));
+  indexCharged(L, 2);
+  return 1;
+}
+
+// The sanitised copy's __newindex(t, key, value): the assignment goes on into the student's
+// __newindex table (upvalue 1).
+int newindexThrough(lua_State* L) {
+  lua_settop(L, 3);
+  lua_pushvalue(L, lua_upvalueindex(1));
+  newindexCharged(L, 2, 3);
+  return 0;
+}
+
 // Pushes the sanitised copy of the student metatable at idx, refreshed from it.
 void pushSanitisedCopy(lua_State* L, int idx) {
   idx = lua_absindex(L, idx);
@@ -427,11 +652,16 @@ void pushSanitisedCopy(lua_State* L, int idx) {
   for (const char* event : kCopiedEvents) {
     lua_pushstring(L, event);
     lua_pushvalue(L, -1);
+    const int type = lua_rawget(L, idx);
     // A __call changed to a non-function since it was checked is left out (see refuseFinalizers).
-    if (lua_rawget(L, idx) != LUA_TFUNCTION && std::strcmp(event, "__call") == 0) {
+    if (type != LUA_TFUNCTION && std::strcmp(event, "__call") == 0) {
       lua_pop(L, 1);
       lua_pushnil(L);
     }
+    // A table in __index or __newindex is walked by a charging closure (see indexThrough).
+    const bool index = std::strcmp(event, "__index") == 0;
+    if (type == LUA_TTABLE && (index || std::strcmp(event, "__newindex") == 0))
+      lua_pushcclosure(L, index ? indexThrough : newindexThrough, 1);
     lua_rawset(L, copy);
   }
   lua_pushliteral(L, "__metatable");
@@ -647,6 +877,16 @@ void markPatternRefused(lua_State* L, int fn, const char* p, std::size_t plen, s
                "; the sandbox refuses patterns that can backtrack without bound");
 }
 
+// gsub's replacement table, looked up as a function would be called: the first capture (or the
+// whole match) is the key, and the lookup follows __index with every step charged (Lua's own
+// table lookup inside gsub would walk a chain of 2000 tables per match, uncounted).
+int gsubTableLookup(lua_State* L) {
+  lua_settop(L, 1);
+  lua_pushvalue(L, lua_upvalueindex(1));
+  indexCharged(L, 1);
+  return 1;
+}
+
 int sandboxPattern(lua_State* L) {
   const int fn = static_cast<int>(lua_tointeger(L, lua_upvalueindex(2)));
   std::size_t n = 0, plen = 0;
@@ -657,6 +897,12 @@ int sandboxPattern(lua_State* L) {
   if (steps > kMaxPatternSteps) {
     markPatternRefused(L, fn, p, plen, n, steps);
     raiseAbort(L, implOf(L));
+  }
+  charge(L, steps / kPatternStepsPerUnit);  // the bound, not the steps taken: what it may cost
+  if (fn == kGsub && lua_type(L, 3) == LUA_TTABLE) {
+    lua_pushvalue(L, 3);
+    lua_pushcclosure(L, gsubTableLookup, 1);
+    lua_replace(L, 3);
   }
   const int nargs = lua_gettop(L);
   lua_pushvalue(L, lua_upvalueindex(1));
@@ -723,7 +969,8 @@ TableAccess tableAccess(lua_State* L, int idx, int depth = 0) {
   for (const char* field : {"__index", "__newindex"}) {
     if (result != TableAccess::Bounded) break;
     lua_pushstring(L, field);
-    switch (lua_rawget(L, mt)) {
+    lua_rawget(L, mt);
+    switch (unwrapWalker(L, field[2] == 'i' ? indexThrough : newindexThrough)) {
       case LUA_TNIL: break;
       case LUA_TFUNCTION:
         if (lua_iscfunction(L, -1)) result = TableAccess::UncountedAccess;
@@ -777,6 +1024,14 @@ int sandboxTable(lua_State* L) {
                                       " entries, more than the memory limit could hold");
     raiseAbort(L, I);
   }
+  // The work: one unit per entry moved, read or written (insert and remove shift up to #t
+  // entries, sort compares about n log2 n pairs); lookups through __index tables are charged
+  // again by the walkers.
+  if (fn == kInsert || fn == kRemove || fn == kSort) {
+    const double len = static_cast<double>(lua_rawlen(L, 1));
+    range = fn == kSort && len > 1 ? len * std::ceil(std::log2(len)) : len;
+  }
+  charge(L, range);
   const int nargs = lua_gettop(L);
   lua_pushvalue(L, lua_upvalueindex(1));
   lua_insert(L, 1);
@@ -944,6 +1199,7 @@ int sandboxMatrixOp(lua_State* L) {
     markMatrixRefused(L, name, a ? ra : rb, a ? ca : cb, cost);
     raiseAbort(L, implOf(L));
   }
+  charge(L, cost / kMatrixOpsPerUnit);  // allowed, but counted: a loop of them meets the budgets
   const int nargs = lua_gettop(L);
   lua_pushvalue(L, lua_upvalueindex(1));
   lua_insert(L, 1);
@@ -1134,69 +1390,104 @@ void copyAcross(lua_State* from, int idx, lua_State* to) {
 #endif
 }
 
-// What exportResult checks before anything is copied back to the lab.
-enum class ResultCheck { Ok, NotFinite, TooLarge, NotData };
+// What exportResult finds in a result before anything is copied back to the lab: the first
+// problem in a fixed order of kinds (not the order pairs happens to visit), and what the copy
+// will cost.
+struct ResultCheck {
+  bool notFinite = false, notData = false, tooManyStrings = false;
+  std::size_t stringBytes = 0;  // all strings of the result (each reference counted)
+  double copyBytes = 0;         // what the copy allocates in the lab's state (each reference)
+};
 constexpr std::size_t kMaxResultStringBytes = 1u << 20;  // all strings of one result together
+constexpr double kCopyBytesPerEntry = 40;  // a table entry in the copy (key, value, node)
 
-// Every number in the value at idx (recursively through plain tables, vectors and matrices) must
-// be finite, and its strings must not add up to more than kMaxResultStringBytes (a result of
-// tens of megabytes would land in the lab's state, which has no memory limit). Raw access
-// only: no metamethod runs.
-ResultCheck checkResult(lua_State* L, int idx, int depth, std::size_t& stringBytes) {
+// Walks the value at idx (recursively through plain tables, vectors and matrices): every number
+// must be finite, its strings must not add up to more than kMaxResultStringBytes (a result of
+// tens of megabytes would land in the lab's state, which has no memory limit), and the copy it
+// would make is counted, every reference as its own copy (which is what copyValue makes): a
+// table of 200 references to one 50 MB matrix is a 10 GB copy. The walk stops once the copy is
+// over `maxCopyBytes`, so it never scans more than that. Raw access only: no metamethod runs.
+void checkResult(lua_State* L, int idx, int depth, double maxCopyBytes, ResultCheck& r) {
+  if (r.copyBytes > maxCopyBytes) return;
   idx = lua_absindex(L, idx);
   switch (lua_type(L, idx)) {
     case LUA_TNUMBER:
-      return lua_isinteger(L, idx) || std::isfinite(lua_tonumber(L, idx)) ? ResultCheck::Ok
-                                                                         : ResultCheck::NotFinite;
+      if (!lua_isinteger(L, idx) && !std::isfinite(lua_tonumber(L, idx))) r.notFinite = true;
+      return;
     case LUA_TSTRING:
-      stringBytes += lua_rawlen(L, idx);
-      return stringBytes > kMaxResultStringBytes ? ResultCheck::TooLarge : ResultCheck::Ok;
+      r.stringBytes += lua_rawlen(L, idx);
+      r.copyBytes += static_cast<double>(lua_rawlen(L, idx));
+      if (r.stringBytes > kMaxResultStringBytes) r.tooManyStrings = true;
+      return;
     case LUA_TTABLE: {
-      if (depth > kMaxCopyDepth || !lua_checkstack(L, 4)) return ResultCheck::Ok;  // copy refuses
+      if (depth > kMaxCopyDepth || !lua_checkstack(L, 4)) return;  // the copy refuses it
       lua_pushnil(L);
       while (lua_next(L, idx)) {
-        ResultCheck c = checkResult(L, -2, depth + 1, stringBytes);
-        if (c == ResultCheck::Ok) c = checkResult(L, -1, depth + 1, stringBytes);
-        if (c != ResultCheck::Ok) {
-          lua_pop(L, 2);
-          return c;
-        }
+        r.copyBytes += kCopyBytesPerEntry;
+        checkResult(L, -2, depth + 1, maxCopyBytes, r);
+        checkResult(L, -1, depth + 1, maxCopyBytes, r);
         lua_pop(L, 1);
+        if (r.copyBytes > maxCopyBytes) {
+          lua_pop(L, 1);
+          return;
+        }
       }
-      return ResultCheck::Ok;
+      return;
     }
 #ifndef OSCLAB_SANDBOX_NO_MATRICES
     case LUA_TUSERDATA: {  // vectors and matrices only: a context handed in does not go back
       lua::MatrixData* d = lua::testVector(L, idx);
       if (!d) d = lua::testMatrix(L, idx);
-      if (!d) return ResultCheck::NotData;
-      return d->map().allFinite() ? ResultCheck::Ok : ResultCheck::NotFinite;
+      if (!d) {
+        r.notData = true;
+        return;
+      }
+      r.copyBytes += 8.0 * static_cast<double>(d->rows) * static_cast<double>(d->cols);
+      if (r.copyBytes <= maxCopyBytes && !d->map().allFinite()) r.notFinite = true;
+      return;
     }
 #endif
-    default: return ResultCheck::Ok;
+    default: return;
   }
 }
 
-// Protected in the student's state: [1] = lightuserdata(from), [2] = the result.
+// Protected in the student's state, still inside the call: [1] = lightuserdata(from), [2] = the
+// result. A result whose copy would be larger than the memory limit is the solution's memory
+// use ("memory limit", at its function), never the lab's; the copy's work is charged to the
+// call's budgets (one unit per kBytesPerUnit bytes, as allocations are).
 int exportResult(lua_State* S) {
   auto* from = static_cast<lua_State*>(lua_touserdata(S, 1));
-  std::size_t stringBytes = 0;
-  const ResultCheck check = checkResult(S, 2, 0, stringBytes);
-  if (check == ResultCheck::NotFinite) {
-    markStop(S, Abort::BadResult,
-             "bad result: the solution returned NaN or infinity where a finite number is needed");
-    raiseAbort(S, implOf(S));
+  Impl* I = implOf(S);
+  const double maxCopy = static_cast<double>(I->limits.memoryBytes);
+  ResultCheck r;
+  checkResult(S, 2, 0, maxCopy, r);
+  if (r.copyBytes > maxCopy) {
+    char buf[48];
+    std::snprintf(buf, sizeof buf, "%.3g", r.copyBytes);
+    const std::string what = I->function ? "the call to '" + *I->function + "'" : "loading " + I->displayName;
+    markStop(S, Abort::Memory,
+             "memory limit: " + what + " returned a value whose copy would need " + buf +
+                 " bytes, more than the " + std::to_string(I->limits.memoryBytes >> 20) +
+                 " MiB the solution may use (the per-run memory limit; a value referenced "
+                 "several times in a result is copied once per reference)");
+    raiseAbort(S, I);
   }
-  if (check == ResultCheck::NotData) {
+  if (r.notData) {
     markStop(S, Abort::BadResult,
              "bad result: the solution returned an object of the API (a Context?); only numbers, "
              "strings, booleans, vectors, matrices and plain tables of them are results");
-    raiseAbort(S, implOf(S));
+    raiseAbort(S, I);
   }
-  if (check == ResultCheck::TooLarge) {
+  if (r.notFinite) {
+    markStop(S, Abort::BadResult,
+             "bad result: the solution returned NaN or infinity where a finite number is needed");
+    raiseAbort(S, I);
+  }
+  if (r.tooManyStrings) {
     markStop(S, Abort::BadResult, "bad result: the solution returned more than 1 MiB of strings");
-    raiseAbort(S, implOf(S));
+    raiseAbort(S, I);
   }
+  charge(S, r.copyBytes / kBytesPerUnit);
   copyAcross(S, 2, from);
   return 0;
 }
@@ -1242,6 +1533,16 @@ StudentState::StudentState(const SandboxLimits& limits) : impl_(std::make_unique
   impl_->L = lua_newstate(sandboxAlloc, static_cast<Sandbox*>(impl_.get()));
   if (!impl_->L) throw std::runtime_error("cannot create the student's Lua state");
   HostSection host(impl_.get());
+#ifndef OSCLAB_SANDBOX_NO_MATRICES
+  lua::setWorkMeter(meterBindingWork);
+#endif
+  try {
+    startCpuTimer(impl_.get());
+  } catch (...) {
+    lua_close(impl_->L);
+    impl_->L = nullptr;
+    throw;
+  }
   lua_sethook(impl_->L, countHook, LUA_MASKCOUNT, kHookInterval);
   lua_pushcfunction(impl_->L, setupSandbox);
   if (lua_pcall(impl_->L, 0, 0, 0) != LUA_OK) {
@@ -1253,7 +1554,9 @@ StudentState::StudentState(const SandboxLimits& limits) : impl_(std::make_unique
 }
 
 StudentState::~StudentState() {
-  if (impl_ && impl_->L) {
+  if (!impl_) return;
+  if (impl_->hasCpuTimer) ::timer_delete(impl_->cpuTimer);  // a tick still pending names no state
+  if (impl_->L) {
     impl_->unlimited = true;
     lua_close(impl_->L);  // no student finalizer can exist: __gc/__close are refused
   }
@@ -1272,8 +1575,9 @@ void beginCall(Impl* I, const std::string* function) {
   I->memoryHit = false;
   I->slowIntervals = 0;
   I->cpuAtSlowHook = -1;
-  I->cpuStartKnown = false;
-  I->callStart = I->lastHook = I->lastCpuCheck = wallNow();
+  I->callTicks = 0;
+  I->cpuOver = 0;
+  I->callStart = I->lastHook = wallNow();
   I->deadline = I->callStart + std::chrono::duration_cast<Clock::duration>(
                                    std::chrono::duration<double>(I->limits.callWallSeconds));
   // Back to one hook per kHookInterval instructions if a slow call switched it to every
@@ -1281,10 +1585,12 @@ void beginCall(Impl* I, const std::string* function) {
   // shorter than one interval still add up in the run's total.
   if (lua_gethookcount(I->L) != kHookInterval) lua_sethook(I->L, countHook, LUA_MASKCOUNT, kHookInterval);
   I->running = true;
+  tCalling = I;  // the CPU timer counts from here
 }
 
 // Ends it: its instructions count against the run's budget.
 void endCall(Impl* I) {
+  tCalling = nullptr;
   I->running = false;
   I->function = nullptr;
   I->runInstructionsUsed += I->instructions;
@@ -1498,24 +1804,27 @@ void StudentState::call(lua_State* from, const std::string& function, int nargs)
   const int given = lua_gettop(L) - 2;
   beginCall(I, &function);
   int status = lua_pcall(L, given, 1, 1);
-  endCall(I);
-  HostSection host(I);
   if (status != LUA_OK) {
+    endCall(I);
+    HostSection host(I);
     std::string msg = popMessage(L);
     lua_settop(L, 0);
     throw classify(I, status, msg);
   }
-  // [1] handler, [2] result. Back to the lab: finite numbers and plain values only.
+  // [1] handler, [2] result. Back to the lab: finite numbers and plain values only. Still inside
+  // the call: copying the result is the call's work, charged to its budgets (exportResult).
   const int fromTop = lua_gettop(from);
   lua_pushcfunction(L, exportResult);
   lua_pushlightuserdata(L, from);
   lua_pushvalue(L, 2);
   status = lua_pcall(L, 2, 0, 0);
+  endCall(I);
+  HostSection host(I);
   if (status != LUA_OK) {
     std::string msg = popMessage(L);
     lua_settop(L, 0);
     lua_settop(from, fromTop);
-    if (I->abort == Abort::BadResult) throw StudentError(K::BadResult, I->abortText);
+    if (I->abort != Abort::None) throw classify(I, status, msg);
     throw StudentError(K::BadResult, "bad result from '" + function + "': " + msg);
   }
   lua_settop(L, 0);
@@ -1527,6 +1836,8 @@ std::string StudentState::takeOutput() {
   impl_->outputTruncated = false;
   return out;
 }
+
+void stopProcessOnRunawayCalls() { gStopProcessOnRunaway.store(true); }
 
 void simulateDeschedulingForTests(std::chrono::nanoseconds perClockRead) {
   gDeschedulingNs.store(perClockRead.count(), std::memory_order_relaxed);

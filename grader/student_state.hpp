@@ -100,6 +100,12 @@ class StudentState {
   std::unique_ptr<Impl> impl_;
 };
 
+/// For worker processes (runIsolated's child): a call still running a second past its per-call
+/// CPU-time limit without reaching a Lua instruction, charged work or an allocation (a C function
+/// looping without end) ends this process with SIGXCPU, the signal of a CPU-time limit. Outside a
+/// worker the call would go on until it returns.
+void stopProcessOnRunawayCalls();
+
 /// Tests only: makes every read of the sandbox's wall clock (hook intervals, hang guard) come
 /// `perClockRead` after the one before, as on a machine so loaded that the grader's thread is
 /// descheduled between any two hooks. Zero (the default) turns it off.

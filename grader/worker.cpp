@@ -257,6 +257,9 @@ void prepareChild(int writeFd, const WorkerLimits& limits, std::size_t inherited
 }
 
 [[noreturn]] void runChild(const std::function<std::string()>& job, const WorkerLimits& limits) {
+  // A student's call that loops in C past its CPU-time limit ends this worker (SIGXCPU: a
+  // timeout), since nothing else can unwind it (docs/sandbox.md).
+  stopProcessOnRunawayCalls();
   try {
     std::string payload = job();
     if (payload.size() > limits.maxOutputBytes)

@@ -8,6 +8,16 @@
 
 namespace osclab::lua {
 
+namespace {
+WorkMeter gWorkMeter = nullptr;
+}
+
+void setWorkMeter(WorkMeter meter) { gWorkMeter = meter; }
+
+void chargeWork(lua_State* L, double units) {
+  if (gWorkMeter) gWorkMeter(L, units);
+}
+
 std::string typeName(lua_State* L, int idx) {
   // As luaL_typeerror does, but without calling metamethods other than reading __name raw.
   if (lua_getmetatable(L, idx)) {

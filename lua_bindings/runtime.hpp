@@ -36,6 +36,17 @@ class LuaError : public std::runtime_error {
   using std::runtime_error::runtime_error;
 };
 
+/// Work a bound function does that a sandbox's instruction count cannot see (the entries of a
+/// vector it reads, a matrix product's multiply-adds), in units of about one fast Lua
+/// instruction's time. The student's sandbox installs the meter (grader/student_state.cpp) and
+/// adds the units to the call's and the run's instruction counts, so a loop of cheap-looking
+/// calls that each do much work runs into the same budgets as Lua code. In every other state (a
+/// lab's, a test's) the meter does nothing. Never raises: the budgets are checked at the next
+/// instruction.
+using WorkMeter = void (*)(lua_State* L, double units);
+void setWorkMeter(WorkMeter meter);
+void chargeWork(lua_State* L, double units);
+
 /// Calls F; a C++ exception it throws becomes a Lua error raised after the catch block.
 template <int (*F)(lua_State*)>
 int wrap(lua_State* L) {

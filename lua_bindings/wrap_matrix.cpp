@@ -22,6 +22,10 @@ static const TypeInfo kRowType{"osclab.MatrixRow", "matrix row"};
 
 namespace {
 
+/// Entries of vectors and matrices read per unit of work charged to a sandbox (lua::chargeWork):
+/// reading and adding four doubles takes about as long as one fast Lua instruction.
+constexpr double kEntriesPerUnit = 4;
+
 struct RowView {
   MatrixData* m;     // kept alive by the view's user value 1
   lua_Integer row;   // 0-based
@@ -76,6 +80,9 @@ bool pastTheEndForIpairs(lua_State* L, int idx, lua_Integer size) {
 
 }  // namespace
 
+/// Charges the work of reading `entries` entries (a sandbox's budgets count it; elsewhere free).
+static void chargeEntries(lua_State* L, double entries) { chargeWork(L, entries / kEntriesPerUnit); }
+
 MatrixData* newVector(lua_State* L, Eigen::Index n) { return newData(L, n, 1, kVectorType); }
 MatrixData* newMatrix(lua_State* L, Eigen::Index rows, Eigen::Index cols) {
   return newData(L, rows, cols, kMatrixType);
@@ -124,6 +131,7 @@ static bool tableToVector(lua_State* L, int idx, Vec& out, std::string& error) {
 
 bool toVector(lua_State* L, int idx, Vec& out, std::string& error) {
   if (auto* v = testVector(L, idx)) {
+    chargeEntries(L, double(v->rows));
     out = v->vec();
     return true;
   }
@@ -132,10 +140,14 @@ bool toVector(lua_State* L, int idx, Vec& out, std::string& error) {
       error = cat("vector expected, got matrix ", m->rows, "x", m->cols);
       return false;
     }
+    chargeEntries(L, double(m->rows));
     out = m->vec();
     return true;
   }
-  if (lua_type(L, idx) == LUA_TTABLE && !lua_getmetatable(L, idx)) return tableToVector(L, idx, out, error);
+  if (lua_type(L, idx) == LUA_TTABLE && !lua_getmetatable(L, idx)) {
+    chargeEntries(L, double(lua_rawlen(L, idx)));
+    return tableToVector(L, idx, out, error);
+  }
   if (lua_type(L, idx) == LUA_TTABLE) lua_pop(L, 1);  // the metatable lua_getmetatable pushed
   error = "vector expected, got " + typeName(L, idx);
   return false;
@@ -144,10 +156,12 @@ bool toVector(lua_State* L, int idx, Vec& out, std::string& error) {
 bool toMatrix(lua_State* L, int idx, Mat& out, std::string& error) {
   idx = lua_absindex(L, idx);
   if (auto* m = testMatrix(L, idx)) {
+    chargeEntries(L, double(m->rows) * double(m->cols));
     out = m->map();
     return true;
   }
   if (auto* v = testVector(L, idx)) {
+    chargeEntries(L, double(v->rows));
     out = v->map();
     return true;
   }
@@ -331,6 +345,7 @@ Operand operand(lua_State* L, int idx, const char* op) {
     }
     throw LuaError(cat("attempt to ", op, " a ", what, where));
   }
+  if (o.m) chargeEntries(L, double(o.m->rows) * double(o.m->cols));
   return o;
 }
 
@@ -619,6 +634,7 @@ int mNorm(lua_State* L) {
   bool v = false;
   MatrixData* d = selfAny(L, &v);
   auto m = d->map();
+  chargeEntries(L, double(m.size()));
   double r = 0;
   if (lua_isnoneornil(L, 2) || (lua_type(L, 2) == LUA_TSTRING && !std::strcmp(lua_tostring(L, 2), "fro"))) {
     r = m.norm();  // Euclidean for vectors, Frobenius for matrices
@@ -640,18 +656,23 @@ int mNorm(lua_State* L) {
 }
 
 int vSquaredNorm(lua_State* L) {
-  lua_pushnumber(L, selfVector(L)->vec().squaredNorm());
+  MatrixData* d = selfVector(L);
+  chargeEntries(L, double(d->rows));
+  lua_pushnumber(L, d->vec().squaredNorm());
   return 1;
 }
 
 int vSum(lua_State* L) {
-  lua_pushnumber(L, selfAny(L)->map().sum());
+  MatrixData* d = selfAny(L);
+  chargeEntries(L, double(d->rows) * double(d->cols));
+  lua_pushnumber(L, d->map().sum());
   return 1;
 }
 
 int vDot(lua_State* L) {
   MatrixData* d = selfVector(L);
   Vec w = argVector(L, 2);
+  chargeEntries(L, double(d->rows));
   if (w.size() != d->rows)
     throw ArgError(2, cat("size mismatch in dot: vector(", d->rows, ") and vector(", w.size(), ")"));
   lua_pushnumber(L, d->vec().dot(w));

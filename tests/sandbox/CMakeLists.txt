@@ -16,7 +16,8 @@ else()
 endif()
 set(sandbox_lib osclab_sandbox_dev)
 
-add_executable(test_sandbox test_worker.cpp test_student_state.cpp test_attacks.cpp test_api_objects.cpp)
+add_executable(test_sandbox test_worker.cpp test_student_state.cpp test_attacks.cpp test_api_objects.cpp
+    test_charged_work.cpp)
 target_link_libraries(test_sandbox PRIVATE ${sandbox_lib} osclab_test_main PkgConfig::LUA osclab_warnings)
 target_compile_definitions(test_sandbox PRIVATE
   OSCLAB_ATTACKS_DIR="${CMAKE_CURRENT_SOURCE_DIR}/attacks"

@@ -203,7 +203,8 @@ TEST_CASE("the budgets per call and per run, the CPU-time limit and the hang gua
     auto e = errorOf([&] { callNumbers(s.state, "f", 0, 0); });
     CHECK(e.kind() == Kind::Timeout);
     CHECK(std::string(e.what()) == "timeout: the call to 'f' executed more than 1e+06 Lua "
-                                   "instructions (the per-call instruction budget)");
+                                   "instructions or their worth of library work (the per-call "
+                                   "instruction budget)");
   }
   SECTION("instructions, per run: calls that each stay under the per-call budget") {
     SandboxLimits l = fastLimits();
@@ -628,11 +629,13 @@ TEST_CASE("load does not change which limit stops a call: slow wall-clock interv
     // CPU-time limit that a check per instruction would run it into.
     auto e = errorOf([&] { callNumbers(s.state, "g", 0, 0); });
     CHECK(std::string(e.what()) == "timeout: the call to 'g' executed more than 2e+06 Lua instructions "
-                                   "(the per-call instruction budget)");
+                                   "or their worth of library work (the per-call instruction budget)");
   }
   SECTION("slow instructions, idle or loaded") {
     // Matching a pattern along 1 MiB is about 2 ms of C work in one instruction: ~25 ms per
-    // hook interval of 100 instructions.
+    // hook interval of 100 instructions. (Each match is charged 1e6 instructions' worth of
+    // work: a budget for 60 of them.)
+    l.callInstructions = 200'000'000;
     Loaded s("local a = string.rep('a', 1 << 20) .. 'b'\n"
              "return { f = function() local n = 0; for k = 1, 60 do if a:match('^a*b') then n = n + 1 end end return n end }",
              l);
