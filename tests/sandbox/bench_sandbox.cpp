@@ -1,8 +1,9 @@
 // What the sandbox costs: a fresh StudentState with a small solution loaded, one call and close;
 // one call into a loaded state (4 numbers in, a table of 2 out) against a bare lua_pcall; the
 // count hook's overhead on a Lua loop; one runIsolated round trip; how fast Lua code of several
-// kinds burns the instruction budget (instructions per CPU second under the hook: the CPU-time
-// limits must stay far above what the budgets take). Prints microseconds.
+// kinds burns the instruction budget (units of work per CPU second under the hook: Lua
+// instructions plus the C work charged as instructions, docs/sandbox.md; the CPU-time limits must
+// stay far above what the budgets take). Prints microseconds.
 // Run: build-<you>/tests/sandbox/bench_sandbox [repetitions]
 #include <chrono>
 #include <cstdio>
@@ -58,6 +59,15 @@ const char* kLoops =
     "  vector_add = function() local v = vec{ 1, 2 } while true do v = v + v end end,\n"
     "  strings = function() local s while true do s = 'a' .. tostring(1) end end,\n"
     "  tables = function() while true do local t = { 1, 2, 3 } end end,\n"
+    "  method_calls = function() local C = {} C.__index = C function C:f() return 1 end\n"
+    "    local o = setmetatable({}, C) local s = 0 while true do s = s + o:f() end end,\n"
+    "  products_7x7 = function() local A = mat.identity(7) while true do A = A * A end end,\n"
+    "  index_chain_100 = function() local t = { x = 1 } for i = 1, 99 do t = setmetatable({}, { __index = t }) end\n"
+    "    local s = 0 while true do s = s + t.x end end,\n"
+    "  gsub_table = function() local t = setmetatable({}, { __index = { a = 'b' } }) local s = string.rep('a', 1000)\n"
+    "    while true do s:gsub('.', t) end end,\n"
+    "  pairs_7_keys = function() local t = { a = 1, b = 2, c = 3, d = 4, e = 5, f = 6, g = 7 }\n"
+    "    local s = 0 while true do for k, v in pairs(t) do s = s + v end end end,\n"
     "}\n";
 
 void push4(lua_State* L) {
@@ -153,7 +163,7 @@ int main(int argc, char** argv) {
   budget.callCpuSeconds = budget.callWallSeconds = 1000;
   std::string speeds;
   for (const char* kind : {"arithmetic", "calls", "index_metamethod", "vector_index", "vector_add",
-                           "strings", "tables"}) {
+                           "strings", "tables", "method_calls", "products_7x7", "index_chain_100", "gsub_table", "pairs_7_keys"}) {
     StudentState t(budget);
     t.load(loops, "loops.lua");
     const double c0 = cpuNow();
@@ -162,7 +172,7 @@ int main(int argc, char** argv) {
     } catch (const StudentError&) {
     }
     char line[128];
-    std::snprintf(line, sizeof line, "  %-17s %6.1f million instructions per CPU second\n", kind,
+    std::snprintf(line, sizeof line, "  %-17s %6.1f million units per CPU second\n", kind,
                   1e8 / (cpuNow() - c0) / 1e6);
     speeds += line;
   }
@@ -173,7 +183,8 @@ int main(int argc, char** argv) {
               hooked, unhooked, 100.0 * (hooked / unhooked - 1));
   std::printf("runIsolated, trivial job:                   %8.0f us\n", isolated);
   std::printf("runIsolated, fresh state + load + 1 call:   %8.0f us\n", isolatedCheck);
-  std::printf("Lua code under the hook until a budget of 1e8 instructions runs out:\n%s", speeds.c_str());
+  std::printf("Lua code under the hook until a budget of 1e8 units (instructions and charged C work) runs out:\n%s",
+              speeds.c_str());
   lua_close(B);
   lua_close(lab);
   std::filesystem::remove_all(dir);

@@ -110,9 +110,9 @@ TEST_CASE("vector and matrix work is charged: products, decompositions, reading 
 }
 #endif
 
-TEST_CASE("a chain lookup costs one unit per table it visits", "[sandbox][charged]") {
-  // n lookups through a chain of k tables cost n * k units (plus a few instructions each): with
-  // a budget of 2e7, 20000 lookups through 2000 tables (4e7) are stopped, through 1 table pass.
+TEST_CASE("a chain lookup costs four units per table it visits", "[sandbox][charged]") {
+  // n lookups through a chain of k tables cost 4 n k units (plus a few instructions each): with
+  // a budget of 2e7, 20000 lookups through 2000 tables (1.6e8) are stopped, through 1 table pass.
   Loaded s(R"(
     local function chain(k)
       local t = { found = 1 }
@@ -126,8 +126,9 @@ TEST_CASE("a chain lookup costs one unit per table it visits", "[sandbox][charge
     })");
   CHECK(call(s.state, "short", 20000) == 20000);
   requireBudgetStop(errorOf([&] { call(s.state, "long", 20000); }));
-  // 2000 lookups through the long chain (4e6 units) fit.
+  // 2000 lookups through the long chain (1.6e7 units) fit; 3000 (2.4e7) do not.
   CHECK(call(s.state, "long", 2000) == 2000);
+  requireBudgetStop(errorOf([&] { call(s.state, "long", 3000); }));
 }
 
 TEST_CASE("__index and __newindex chains behave as in Lua", "[sandbox][charged]") {

@@ -212,3 +212,26 @@ TEST_CASE("grades do not depend on the machine's load: the same results beside t
     CHECK(withoutTimings(g.results) == idle[name]);
   }
 }
+
+TEST_CASE("the same submission gets the same results at every grading: no addresses, no hash order",
+          "[attacks][grade][determinism]") {
+  // Each grading is a fresh osclab process (its own address-space layout, its own start time)
+  // and every run a fresh worker with a fresh Lua state, so what a solution could branch on to
+  // differ between gradings (the addresses tostring used to show, the order of pairs over string
+  // keys) would differ here: the results must not.
+  const fs::path dir = fs::path(OSCLAB_SANDBOX_TESTS_DIR) / "determinism";
+  TempDir work;
+  for (const char* name : {"address_bits.lua", "pairs_order.lua"}) {
+    std::vector<json> results;
+    for (int i = 0; i < 4; ++i) {
+      const fs::path out = work.path / (std::string(name) + "-" + std::to_string(i));
+      fs::create_directories(out);
+      const Graded g = grade(dir / name, out);
+      INFO(name << ", grading " << i << "\n" << g.log);
+      REQUIRE_FALSE(g.results.is_null());
+      results.push_back(withoutTimings(g.results));
+    }
+    INFO(name << ": " << results[0].dump());
+    for (int i = 1; i < 4; ++i) CHECK(results[i] == results[0]);
+  }
+}

@@ -646,3 +646,86 @@ TEST_CASE("load does not change which limit stops a call: slow wall-clock interv
     CHECK(lua_gethookcount(s.state.state()) == 1);
   }
 }
+
+namespace {
+std::string numberText(double n) {
+  char buf[32];
+  std::snprintf(buf, sizeof buf, "%.14g", n);
+  return buf;
+}
+
+// Calls fn() of a solution and returns its string result.
+std::string callString(StudentState& s, const std::string& fn) {
+  LabState lab;
+  s.call(lab.L, fn, 0);
+  REQUIRE(lua_type(lab.L, -1) == LUA_TSTRING);
+  return lua_tostring(lab.L, -1);
+}
+}  // namespace
+
+TEST_CASE("tostring, string.format and print show no addresses: objects are numbered per state",
+          "[sandbox][determinism]") {
+  Loaded s(R"(
+    local t, f, co = {}, function() end, coroutine.create(function() end)
+    local named = setmetatable({}, { __name = 'Point' })
+    local shown = setmetatable({}, { __tostring = function() return 'shown' end })
+    return {
+      names = function()
+        return table.concat({ tostring(t), tostring(f), tostring(co), tostring(t), tostring(print),
+                              tostring(named), tostring(shown), tostring(1.5), tostring(nil) }, '|')
+      end,
+      format = function() return string.format('%s %s %p %p %p %5s', t, {}, t, 1, 'x', true) end,
+      printed = function() print(t, f, co) return '' end,
+    })");
+  // Numbered in the order tostring first meets them; the same object keeps its number.
+  CHECK(callString(s.state, "names") ==
+        "table: #1|function: #2|thread: #3|table: #1|function: #4|Point: #5|shown|1.5|nil");
+  CHECK(callString(s.state, "format") == "table: #1 table: #6 #1 (null) #7  true");
+  callString(s.state, "printed");
+  CHECK(s.state.takeOutput() == "table\tfunction\tthread\n");
+}
+
+TEST_CASE("pairs and next visit keys in an order of the keys alone", "[sandbox][determinism]") {
+  // The keys, inserted in a scrambled order; the sandbox's order: numbers ascending, false, true,
+  // then strings in byte order.
+  const std::vector<std::string> strings = {"zeta", "alpha", "Beta", "gamma", "alphabet", "", "a\x01"};
+  const std::vector<double> numbers = {3, -2, 1.5, 100, 2};
+  std::string insert = "local t = {}\n";
+  for (std::size_t i = 0; i < strings.size(); ++i) {
+    insert += "t['" + (strings[i] == "a\x01" ? std::string("a\\1") : strings[i]) + "'] = 1\n";
+    if (i < numbers.size()) insert += "t[" + numberText(numbers[i]) + "] = 1\n";
+  }
+  insert += "t[true] = 1 t[false] = 1\n";
+  Loaded s(insert + R"(
+    local function show(k) return type(k) == 'string' and ('%q'):format(k) or tostring(k) end
+    return {
+      viaPairs = function()
+        local out = {}
+        for k in pairs(t) do out[#out + 1] = show(k) end
+        return table.concat(out, ' ')
+      end,
+      viaNext = function()
+        local out, k = {}, next(t)
+        while k ~= nil do out[#out + 1] = show(k) k = next(t, k) end
+        return table.concat(out, ' ')
+      end,
+      removing = function()  -- clearing fields while traversing is allowed, as in Lua
+        local n = 0
+        for k in pairs(t) do t[k] = nil n = n + 1 end
+        return tostring(n) .. ' ' .. tostring(next(t))
+      end,
+    })");
+  std::vector<double> sortedNumbers = numbers;
+  std::sort(sortedNumbers.begin(), sortedNumbers.end());
+  std::vector<std::string> sortedStrings = strings;
+  std::sort(sortedStrings.begin(), sortedStrings.end());  // std::string's order is byte order
+  std::string expected;
+  auto add = [&](const std::string& k) { expected += (expected.empty() ? "" : " ") + k; };
+  for (double n : sortedNumbers) add(numberText(n));
+  add("false");
+  add("true");
+  for (const auto& k : sortedStrings) add(k == "a\x01" ? "\"a\\1\"" : "\"" + k + "\"");
+  CHECK(callString(s.state, "viaPairs") == expected);
+  CHECK(callString(s.state, "viaNext") == expected);
+  CHECK(callString(s.state, "removing") == std::to_string(strings.size() + numbers.size() + 2) + " nil");
+}
