@@ -553,6 +553,7 @@ int lengthRow(lua_State* L) {
 
 int tostringRow(lua_State* L) {
   auto* v = static_cast<RowView*>(selfOf(L, kRowType));
+  chargeEntries(L, double(v->m->cols));  // the whole row is copied, though a long one prints cut
   Mat r = v->m->map().row(v->row).transpose();
   std::string s = cat("row ", v->row + 1, " of a matrix: ", formatMatrix(r, true).substr(3));
   lua_pushlstring(L, s.data(), s.size());
