@@ -237,7 +237,11 @@ int contextIndex(lua_State* L) {  // upvalue 1: name -> field id
     default:
       if (id && pushQueryById(L, m, id)) return 1;
   }
-  std::string key = lua_type(L, 2) == LUA_TSTRING ? lua_tostring(L, 2) : typeName(L, 2);
+  // At most 65 bytes of the key are copied: a key of megabytes must not cost a copy per lookup
+  // (a loop of pcall(ctx[key]) would do that work uncharged by the sandbox's budgets).
+  std::size_t keyLength = 0;
+  const char* keyBytes = lua_type(L, 2) == LUA_TSTRING ? lua_tolstring(L, 2, &keyLength) : nullptr;
+  std::string key = keyBytes ? std::string(keyBytes, std::min<std::size_t>(keyLength, 65)) : typeName(L, 2);
   std::vector<std::string> names(kFieldNames + 1, kFieldNames + F_count);
   // A hint only for keys of a name's length: the edit distance costs |key| * |name| steps.
   // The field meant first (xd -> xdot), then the fields spelt alike.
