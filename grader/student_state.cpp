@@ -5,8 +5,11 @@
 //  - a whitelisted standard library (base minus dofile/loadfile/collectgarbage/warn, string
 //    minus dump, table, math, utf8, coroutine) with guards on the C functions that could do
 //    unbounded work in one call (patterns, string.rep, table.insert/remove/move/concat/sort),
-//  - a count hook enforcing instruction budgets and CPU-time limits per call and per run (the
-//    wall clock is only a hang guard far above them). An abort (timeout, memory, refused
+//  - a count hook enforcing instruction budgets per call and per run, which also count the work
+//    C functions do inside one instruction (allocated bytes, vector entries, matrix operations,
+//    pattern bounds, __index chain steps: charge()), and a timer on the thread's CPU clock for
+//    the per-call CPU-time limit, which acts even inside a C call (the wall clock is only a
+//    hang guard far above them). An abort (timeout, memory, refused
 //    operation, bad result) is sticky: every later hook call raises it again, and
 //    pcall/xpcall/coroutine.resume/coroutine.close rethrow it instead of returning it, so student
 //    code cannot catch it,
@@ -15,7 +18,10 @@
 //    (finalizers run with hooks off; ephemeron tables make the collector's atomic phase quadratic),
 //  - every metatable of the host's types locked,
 //  - a host message handler that never calls __tostring,
-//  - only finite numbers, vectors, matrices and plain tables of them crossing back to the lab.
+//  - only finite numbers, vectors, matrices and plain tables of them crossing back to the lab,
+//    their copy charged to the call and bounded by the memory limit,
+//  - nothing that differs between two runs of the same code: tostring numbers objects instead
+//    of showing addresses, and pairs/next visit keys in an order of the keys alone.
 #include "grader/student_state.hpp"
 
 #include "grader/untrusted.hpp"

@@ -19,12 +19,15 @@ namespace osclab::grader {
 
 /// What student code may use. "Too slow" is decided by COUNTED work only, never by the wall
 /// clock, so a grade does not depend on the machine's load:
-///  - the instruction budgets (a count hook; deterministic) stop any loop of Lua code;
-///  - a CPU-time limit per call (the thread's CPU clock) bounds work inside C functions, which
-///    the count does not see (comparing huge strings, big vector operations). It is set far
-///    above the time the budget takes (Lua code burns 2e7 to 3e8 instructions per CPU second
-///    under the hook, bench_sandbox), so Lua code always meets its budget first. The CPU time
-///    of a whole run is the worker's limit (WorkerLimits::cpuSeconds, RLIMIT_CPU);
+///  - the instruction budgets (a count hook; deterministic) stop any loop of Lua code, and count
+///    the work C functions do inside one instruction as instructions (docs/sandbox.md, "Work
+///    done in C": allocated bytes, vector entries, matrix operations, pattern bounds, __index
+///    chain steps);
+///  - a CPU-time limit per call (a timer on the thread's CPU clock, acting even inside a C call)
+///    bounds what is not charged (comparing huge strings). It is set far above the time the
+///    budget takes (Lua code with its charged work burns 5e7 to 3e8 units per CPU second,
+///    bench_sandbox), so counted work always meets its budget first. The CPU time of a whole
+///    run is the worker's limit (WorkerLimits::cpuSeconds, RLIMIT_CPU);
 ///  - the wall clock is only a hang guard, far above both (it fires only if something blocks).
 /// A run is the life of one StudentState: loading the file plus every call made into it.
 struct SandboxLimits {
@@ -65,6 +68,8 @@ class StudentError : public std::runtime_error {
   Kind kind_;
 };
 
+/// One per solution per check. Its CPU timer measures the thread that constructs it: use a state
+/// on that thread.
 class StudentState {
  public:
   explicit StudentState(const SandboxLimits& limits = {});
