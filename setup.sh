@@ -24,13 +24,13 @@ done
 # browser tests open report.html in headless Chromium), libpng-dev (they decode the screenshots),
 # libxml2-utils (xmllint: every JUnit file the tests write is parsed by a strict XML parser),
 # xvfb, xauth and imagemagick (the --view test runs Simbody's visualizer on a virtual display
-# and captures it with `import`).
+# and captures it with `import`), python3 (its XML parser, a strict one, reads what to_urdf writes).
 packages=(
   build-essential cmake pkg-config ccache
   libsimbody-dev libeigen3-dev liblua5.4-dev lua5.4
   catch2 libcli11-dev nlohmann-json3-dev liburdfdom-dev libreadline-dev
   gnuplot-nox zip unzip libxml2-utils
-  chromium libpng-dev xvfb xauth imagemagick
+  chromium libpng-dev xvfb xauth imagemagick python3
 )
 
 missing=()

@@ -1,16 +1,17 @@
 // URDF in (through urdfdom) and out (written here) for serial revolute arms; see engine/urdf.hpp.
 #include "engine/urdf.hpp"
 
+#include "engine/files.hpp"      // readRegularFile
 #include "engine/recording.hpp"  // writeFileAtomically
 
 #include <console_bridge/console.h>
 #include <tinyxml.h>  // urdfdom's own XML parser: here for the line of an XML error
 #include <urdf_parser/urdf_parser.h>
 
-#include <cerrno>
+#include <algorithm>
 #include <cmath>
+#include <cstdio>
 #include <cstring>
-#include <fstream>
 #include <iomanip>
 #include <limits>
 #include <map>
@@ -24,6 +25,96 @@ namespace osclab {
 namespace {
 
 constexpr double kInf = std::numeric_limits<double>::infinity();
+
+/// Where an XML text nests its elements deepest, found by a scan of its markup that is cheaper
+/// than parsing it and needs no stack: TinyXML (urdfdom's parser) recurses once per level, so
+/// 200 000 nested elements overflow the stack before any error can be reported. Comments and
+/// CDATA are skipped to their ends, processing instructions and declarations to the first '>'
+/// (where TinyXML ends them: "<?x <a><a>...?>" is elements to it), quoted attribute values too
+/// (a '>' in one does not end the tag). Where the scan and TinyXML could differ, the scan counts
+/// more levels, never fewer. A text that is not XML is left to the parser to name.
+struct Nesting {
+  int deepest = 0;        // elements open at once, at most
+  int lineOverLimit = 0;  // the line of the first element past the limit (0: none)
+};
+
+class MarkupScan {
+ public:
+  MarkupScan(const std::string& xml, int limit) : xml_(xml), limit_(limit) {}
+
+  Nesting run() {
+    while (i_ < xml_.size()) {
+      const char c = xml_[i_];
+      if (c != '<') {
+        step();
+        continue;
+      }
+      if (startsWith("<!--")) skipPast("-->");
+      else if (startsWith("<![CDATA[")) skipPast("]]>");
+      else if (startsWith("<?") || startsWith("<!")) skipPast(">");  // as TinyXML ends them
+      else if (startsWith("</")) endTag();
+      else startTag();
+    }
+    return nesting_;
+  }
+
+ private:
+  void step() {
+    if (xml_[i_] == '\n') ++line_;
+    ++i_;
+  }
+  bool startsWith(const char* s) const { return xml_.compare(i_, std::strlen(s), s) == 0; }
+  void skipPast(const char* end) {
+    const std::size_t stop = xml_.find(end, i_);
+    const std::size_t next = stop == std::string::npos ? xml_.size() : stop + std::strlen(end);
+    while (i_ < next) step();
+  }
+  void endTag() {
+    if (depth_ > 0) --depth_;
+    skipPast(">");
+  }
+  // <name attributes...> opens a level, <name .../> is one level for its own length.
+  void startTag() {
+    const int line = line_;
+    char quote = 0, last = 0;
+    for (step(); i_ < xml_.size(); step()) {
+      const char c = xml_[i_];
+      if (quote) {
+        if (c == quote) quote = 0;
+      } else if (c == '"' || c == '\'') {
+        quote = c;
+      } else if (c == '>') {
+        break;
+      }
+      last = c;
+    }
+    if (i_ < xml_.size()) step();  // the '>'
+    const int level = depth_ + 1;
+    if (last != '/') depth_ = level;
+    nesting_.deepest = std::max(nesting_.deepest, level);
+    if (level > limit_ && nesting_.lineOverLimit == 0) nesting_.lineOverLimit = line;
+  }
+
+  const std::string& xml_;
+  const int limit_;
+  std::size_t i_ = 0;
+  int line_ = 1, depth_ = 0;
+  Nesting nesting_;
+};
+
+/// Refuses, before any parser sees it, a text that nests elements deeper than kMaxUrdfDepth or
+/// that holds a NUL byte (which would silently end the text for TinyXML, a C-string parser).
+void checkMarkup(const std::string& xml, const std::string& source) {
+  const std::size_t nul = xml.find('\0');
+  if (nul != std::string::npos)
+    throw std::invalid_argument(cat(source, ":", 1 + std::count(xml.begin(), xml.begin() + nul, '\n'),
+                                    ": a NUL byte (at byte ", nul + 1, "): not XML text"));
+  const Nesting n = MarkupScan(xml, kMaxUrdfDepth).run();
+  if (n.lineOverLimit > 0)
+    throw std::invalid_argument(cat(source, ":", n.lineOverLimit, ": XML elements nested ", n.deepest,
+                                    " deep; osclab reads at most ", kMaxUrdfDepth,
+                                    " (a URDF needs about 5: robot > link > visual > geometry > mesh)"));
+}
 
 /// Collects what urdfdom reports through console_bridge while it parses, so that its reasons end
 /// up in our error message instead of on stderr. Restores the previous handler when done.
@@ -132,6 +223,7 @@ urdf::JointConstSharedPtr nextJoint(const urdf::Link& link, const std::string& s
 }  // namespace
 
 ArmDescription parseUrdf(const std::string& xml, const std::string& source, const UrdfOptions& options) {
+  checkMarkup(xml, source);
   {
     TiXmlDocument xmlDocument;
     xmlDocument.Parse(xml.c_str());
@@ -233,12 +325,13 @@ ArmDescription parseUrdf(const std::string& xml, const std::string& source, cons
 }
 
 ArmDescription loadUrdf(const std::string& path, const UrdfOptions& options) {
-  std::ifstream in(path, std::ios::binary);
-  if (!in) throw std::invalid_argument(cat(path, ": cannot open the URDF file: ", std::strerror(errno)));
-  std::ostringstream text;
-  text << in.rdbuf();
-  if (in.bad()) throw std::invalid_argument(cat(path, ": cannot read the URDF file"));
-  return parseUrdf(text.str(), path, options);
+  std::string text;
+  try {
+    text = readRegularFile(path, path, FileKind{"URDF file", "a URDF file (.urdf)", kMaxUrdfBytes});
+  } catch (const FileRefused& e) {
+    throw std::invalid_argument(e.what());
+  }
+  return parseUrdf(text, path, options);
 }
 
 // ---- Writing ------------------------------------------------------------------------------------
@@ -259,17 +352,69 @@ Vec3 rollPitchYaw(const Mat3& R) {
   return Vec3(roll, pitch, yaw);
 }
 
-std::string xmlEscaped(const std::string& s) {
+/// The code point of the UTF-8 sequence at s[i] in `cp` and the sequence's length, or 0 when
+/// none starts there (a stray continuation byte, an overlong form, a surrogate, past U+10FFFF).
+int utf8At(const std::string& s, std::size_t i, unsigned& cp) {
+  const unsigned char c = static_cast<unsigned char>(s[i]);
+  if (c < 0x80) return cp = c, 1;
+  const int len = c >= 0xf0 && c <= 0xf4 ? 4 : c >= 0xe0 ? (c < 0xf0 ? 3 : 0) : c >= 0xc2 ? 2 : 0;
+  if (len == 0 || i + static_cast<std::size_t>(len) > s.size()) return 0;
+  cp = len == 4 ? c & 0x07u : len == 3 ? c & 0x0fu : c & 0x1fu;
+  for (int k = 1; k < len; ++k) {
+    const unsigned char cc = static_cast<unsigned char>(s[i + static_cast<std::size_t>(k)]);
+    if ((cc & 0xc0) != 0x80) return 0;
+    cp = (cp << 6) | (cc & 0x3fu);
+  }
+  if (len == 3 && (cp < 0x800 || (cp >= 0xd800 && cp <= 0xdfff))) return 0;
+  if (len == 4 && (cp < 0x10000 || cp > 0x10ffff)) return 0;
+  return len;
+}
+
+/// XML 1.0's Char production: #x9 | #xA | #xD | [#x20-#xD7FF] | [#xE000-#xFFFD] | [#x10000-#x10FFFF].
+bool xmlChar(unsigned cp) {
+  return cp == 0x9 || cp == 0xa || cp == 0xd || (cp >= 0x20 && cp <= 0xd7ff) || (cp >= 0xe000 && cp <= 0xfffd) ||
+         (cp >= 0x10000 && cp <= 0x10ffff);
+}
+
+/// `s` as an attribute value in double quotes: & < > " ' as entities, and tab, newline and CR as
+/// character references (a parser turns raw ones into spaces, so the name would not come back).
+/// A character XML 1.0 cannot carry is refused, naming `what`, rather than silently changed.
+std::string xmlAttribute(const std::string& s, const std::string& what) {
   std::string out;
-  for (char c : s) {
-    switch (c) {
+  for (std::size_t i = 0; i < s.size();) {
+    unsigned cp = 0;
+    const int len = utf8At(s, i, cp);
+    if (len == 0)
+      throw std::invalid_argument(cat(what, " is not valid UTF-8 (at byte ", i + 1, "): it cannot be written as URDF"));
+    if (!xmlChar(cp)) {
+      char code[16];
+      std::snprintf(code, sizeof code, "U+%04X", cp);
+      throw std::invalid_argument(cat(what, " holds ", code, " (at byte ", i + 1,
+                                      "), which XML 1.0 cannot carry (control characters other than tab, newline "
+                                      "and CR, U+FFFE, U+FFFF): it cannot be written as URDF"));
+    }
+    switch (cp) {
       case '&': out += "&amp;"; break;
       case '<': out += "&lt;"; break;
       case '>': out += "&gt;"; break;
       case '"': out += "&quot;"; break;
-      default: out += c;
+      case '\'': out += "&apos;"; break;
+      case '\t': out += "&#9;"; break;
+      case '\n': out += "&#10;"; break;
+      case '\r': out += "&#13;"; break;
+      default: out.append(s, i, static_cast<std::size_t>(len));
     }
+    i += static_cast<std::size_t>(len);
   }
+  return out;
+}
+
+/// `s` inside a comment, which XML forbids to hold "--": each run of '-' becomes one. (`s` has
+/// passed xmlAttribute, so every character in it is one XML can carry.)
+std::string commentText(const std::string& s) {
+  std::string out;
+  for (char c : s)
+    if (c != '-' || out.empty() || out.back() != '-') out += c;
   return out;
 }
 
@@ -296,19 +441,22 @@ std::string toUrdf(const ArmDescription& arm) {
   os << std::setprecision(17);
   auto v3 = [&](const Vec3& v) { return cat(std::setprecision(17), v.x(), " ", v.y(), " ", v.z()); };
   const std::vector<std::string> names = uniqueLinkNames(arm);
-  os << "<?xml version=\"1.0\"?>\n"
-     << "<!-- The arm '" << xmlEscaped(arm.name) << "' written by osclab: " << arm.dof()
+  std::vector<std::string> xmlNames;  // each name as an attribute value, checked once
+  for (int i = 0; i < arm.dof(); ++i) xmlNames.push_back(xmlAttribute(names[i], cat("link ", i + 1, "'s name")));
+  const std::string robot = xmlAttribute(arm.name, "the arm's name");
+  os << "<?xml version=\"1.0\" encoding=\"UTF-8\"?>\n"
+     << "<!-- The arm '" << commentText(arm.name) << "' written by osclab: " << arm.dof()
      << " joints, gravity (" << v3(arm.gravity) << ") m/s^2, which URDF does not record. -->\n"
-     << "<robot name=\"" << xmlEscaped(arm.name) << "\">\n"
+     << "<robot name=\"" << robot << "\">\n"
      << "  <link name=\"base\"/>\n";
   std::string parent = "base";
   for (int i = 0; i < arm.dof(); ++i) {
     const Link& l = arm.links[i];
     const bool bounded = std::isfinite(l.lowerLimit) || std::isfinite(l.upperLimit);
-    os << "  <joint name=\"" << xmlEscaped(names[i]) << "_joint\" type=\"" << (bounded ? "revolute" : "continuous")
+    os << "  <joint name=\"" << xmlNames[i] << "_joint\" type=\"" << (bounded ? "revolute" : "continuous")
        << "\">\n"
-       << "    <parent link=\"" << xmlEscaped(parent) << "\"/>\n"
-       << "    <child link=\"" << xmlEscaped(names[i]) << "\"/>\n"
+       << "    <parent link=\"" << parent << "\"/>\n"
+       << "    <child link=\"" << xmlNames[i] << "\"/>\n"
        << "    <origin xyz=\"" << v3(l.parentOffset) << "\" rpy=\"" << v3(rollPitchYaw(l.parentRotation)) << "\"/>\n"
        << "    <axis xyz=\"" << v3(l.axis.normalized()) << "\"/>\n";
     if (bounded || std::isfinite(l.torqueLimit) || std::isfinite(l.velocityLimit)) {
@@ -319,7 +467,7 @@ std::string toUrdf(const ArmDescription& arm) {
     if (l.damping > 0 || l.coulombFriction > 0)
       os << "    <dynamics damping=\"" << l.damping << "\" friction=\"" << l.coulombFriction << "\"/>\n";
     os << "  </joint>\n"
-       << "  <link name=\"" << xmlEscaped(names[i]) << "\">\n"
+       << "  <link name=\"" << xmlNames[i] << "\">\n"
        << "    <inertial>\n"
        << "      <origin xyz=\"" << v3(l.com) << "\" rpy=\"0 0 0\"/>\n"
        << "      <mass value=\"" << l.mass << "\"/>\n"
@@ -327,10 +475,10 @@ std::string toUrdf(const ArmDescription& arm) {
        << "\" iyy=\"" << l.inertia(1, 1) << "\" iyz=\"" << l.inertia(1, 2) << "\" izz=\"" << l.inertia(2, 2) << "\"/>\n"
        << "    </inertial>\n"
        << "  </link>\n";
-    parent = names[i];
+    parent = xmlNames[i];
   }
   os << "  <joint name=\"tool_joint\" type=\"fixed\">\n"
-     << "    <parent link=\"" << xmlEscaped(parent) << "\"/>\n"
+     << "    <parent link=\"" << parent << "\"/>\n"
      << "    <child link=\"tool\"/>\n"
      << "    <origin xyz=\"" << v3(arm.endEffector) << "\" rpy=\"0 0 0\"/>\n"
      << "  </joint>\n"

@@ -3,12 +3,21 @@
 // liburdfdom-dev); engine/urdf.cpp does not include Simbody.
 #pragma once
 
+#include <cstddef>
 #include <optional>
 #include <string>
 
 #include "engine/arm.hpp"
 
 namespace osclab {
+
+/// The deepest nesting of XML elements read. A URDF nests about 5 (robot > link > visual >
+/// geometry > mesh); urdfdom's parser recurses once per level, so a file nested 200 000 deep
+/// would overflow the stack: deeper files are refused by a scan before any parser sees them.
+constexpr int kMaxUrdfDepth = 256;
+
+/// The largest URDF file read (published robots' are a few hundred kilobytes).
+constexpr std::size_t kMaxUrdfBytes = std::size_t{16} << 20;
 
 /// What URDF does not say, and the choice of end effector.
 struct UrdfOptions {
@@ -27,19 +36,27 @@ struct UrdfOptions {
 /// origin of the chain's last link, or of `endEffectorLink` (links beyond it are left out).
 /// Refused, with a std::invalid_argument naming the file and the joint or link: prismatic,
 /// floating and planar joints, branches (a link with two child joints), no moving joint, and any
-/// file that is not XML (with the line) or that urdfdom cannot parse, a missing file, and closed
-/// loops (a link with two parents). The arm's
+/// file that is not XML (with the line) or that urdfdom cannot parse, and closed loops (a link with
+/// two parents). The file is read as the grader reads files (engine/files.hpp): a missing file, a
+/// FIFO, a device or a folder, or more than kMaxUrdfBytes, is refused without blocking; so is XML
+/// nested deeper than kMaxUrdfDepth or holding a NUL byte (with the line). The arm's
 /// orientation is that of its last moving link's frame (a rotated tool frame's rotation is not
 /// applied).
 ArmDescription loadUrdf(const std::string& path, const UrdfOptions& options = {});
 
-/// The same, from the text of a URDF document; `source` names it in messages.
+/// The same, from the text of a URDF document (nesting and NUL bytes checked as for a file);
+/// `source` names it in messages.
 ArmDescription parseUrdf(const std::string& xml, const std::string& source, const UrdfOptions& options = {});
 
 /// The URDF of an arm: a "base" link, one joint and link per Link (revolute, or continuous when
 /// the range is unbounded; an unbounded torque or speed is written as 0, URDF's "none"), and a
 /// fixed "tool" link at the end effector. Numbers are written to 17 significant digits, so that
-/// parseUrdf(toUrdf(arm)) has the arm's dynamics to round-off.
+/// parseUrdf(toUrdf(arm)) has the arm's dynamics to round-off. The text is XML 1.0 that a strict
+/// parser accepts: names are escaped in full in attributes (& < > " ' and tab, newline and CR as
+/// character references, so they come back as they were) and the comment that names the arm has
+/// no "--". Throws std::invalid_argument naming the field when a name is not valid UTF-8 or holds
+/// a character XML 1.0 cannot carry (a control character other than tab, newline and CR, U+FFFE,
+/// U+FFFF).
 std::string toUrdf(const ArmDescription& arm);
 
 /// Writes toUrdf(arm) to `path` whole or not at all (a temporary file beside it, then renamed).

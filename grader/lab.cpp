@@ -604,32 +604,18 @@ double Lab::totalPoints() const {
 
 namespace {
 
-// The lab script's text, read through one descriptor that never blocks: a FIFO, a socket or a
-// device given as the lab is refused before it is opened (stat), and after (fstat, in case it
-// was replaced). A UTF-8 byte order mark and a first line starting with '#' are dropped as
+// The lab script's text, read as every named file is (engine/files.hpp): a FIFO, a socket or a
+// device given as the lab is refused before it is opened, and after, in case it was replaced;
+// at most 64 MiB. A UTF-8 byte order mark and a first line starting with '#' are dropped as
 // luaL_loadfile drops them (the line's newline kept, so line numbers stay right); CRLF line
 // endings need nothing (Lua's lexer counts "\r\n" as one line).
 std::string readLabScript(const std::string& path, const std::string& display) {
-  struct stat st {};
-  auto refuse = [&](const struct stat& s) {
-    if (S_ISDIR(s.st_mode)) throw LabError(display + ": is a folder, expected a lab script (.lua)");
-    throw LabError(display + ": is " + fileTypeName(s.st_mode) + ", expected a lab script (.lua)");
-  };
-  if (::stat(path.c_str(), &st) != 0) {
-    if (errno == ENOENT || errno == ENOTDIR) throw LabError(display + ": no such lab script");
-    throw LabError(display + ": cannot read the lab script: " + std::strerror(errno));
+  std::string text;
+  try {
+    text = readRegularFile(path, display, FileKind{"lab script", "a lab script (.lua)", 64u << 20});
+  } catch (const FileRefused& e) {
+    throw LabError(e.what());
   }
-  if (!S_ISREG(st.st_mode)) refuse(st);
-  const int fd = ::open(path.c_str(), O_RDONLY | O_NONBLOCK | O_NOCTTY | O_CLOEXEC);
-  if (fd < 0) throw LabError(display + ": cannot read the lab script: " + std::strerror(errno));
-  if (::fstat(fd, &st) != 0 || !S_ISREG(st.st_mode)) {
-    ::close(fd);
-    refuse(st);
-  }
-  constexpr std::size_t kMaxLabBytes = 64u << 20;
-  std::string text = readAll(fd, kMaxLabBytes);
-  ::close(fd);
-  if (text.size() > kMaxLabBytes) throw LabError(display + ": is larger than 64 MiB, expected a lab script (.lua)");
   if (text.rfind("\xEF\xBB\xBF", 0) == 0) text.erase(0, 3);
   if (!text.empty() && text[0] == '#') text.erase(0, text.find('\n') == std::string::npos ? text.size() : text.find('\n'));
   return text;

@@ -118,16 +118,6 @@ std::string escapeText(std::string_view text) { return escape(text, true); }
 
 std::string escapeName(std::string_view name) { return escape(name, false); }
 
-const char* fileTypeName(mode_t mode) {
-  if (S_ISLNK(mode)) return "a symbolic link";
-  if (S_ISFIFO(mode)) return "a FIFO (named pipe)";
-  if (S_ISSOCK(mode)) return "a socket";
-  if (S_ISCHR(mode) || S_ISBLK(mode)) return "a device";
-  if (S_ISDIR(mode)) return "a folder";
-  if (S_ISREG(mode)) return "a regular file";
-  return "not a file";
-}
-
 int openBeneathNoFollow(const std::string& root, const std::string& relative, const std::string& shown) {
   std::vector<std::string> parts;
   for (std::size_t start = 0; start < relative.size();) {
@@ -153,20 +143,6 @@ int openBeneathNoFollow(const std::string& root, const std::string& relative, co
     fd = next;
   }
   return fd;
-}
-
-std::string readAll(int fd, std::size_t maxBytes) {
-  std::string out;
-  char chunk[65536];
-  while (out.size() <= maxBytes) {
-    const ssize_t got = ::read(fd, chunk, sizeof chunk);
-    if (got < 0 && errno == EINTR) continue;
-    if (got < 0 && errno == EAGAIN) break;  // O_NONBLOCK on a file that is not regular
-    if (got <= 0) break;
-    out.append(chunk, static_cast<std::size_t>(got));
-  }
-  if (out.size() > maxBytes + 1) out.resize(maxBytes + 1);
-  return out;
 }
 
 }  // namespace osclab::grader

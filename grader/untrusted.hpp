@@ -12,6 +12,8 @@
 
 #include <sys/types.h>
 
+#include "engine/files.hpp"  // fileTypeName, readAll: shared with the engine's readers of named files
+
 namespace osclab::grader {
 
 /// Text from a student (an error message, printed output) as it may be shown on a terminal or
@@ -30,10 +32,6 @@ std::string escapeText(std::string_view text);
 /// newlines and tabs escaped too, so a name can never start a line of its own in a report.
 std::string escapeName(std::string_view name);
 
-/// What a file is, for messages: "a symbolic link", "a FIFO (named pipe)", "a socket", "a device",
-/// "a folder", "a regular file" (st_mode from lstat/fstat).
-const char* fileTypeName(mode_t mode);
-
 /// A submission that cannot be graded because of what it holds (a symbolic link, a FIFO, a
 /// socket or a device, too many files): the student's doing, shown with the reason.
 class RefusedSubmission : public std::runtime_error {
@@ -50,8 +48,5 @@ class RefusedSubmission : public std::runtime_error {
 /// FIFO, a socket, a device or a folder where a file is expected, std::runtime_error when it
 /// cannot be opened at all. Reading from the descriptor afterwards reads exactly what was checked.
 int openBeneathNoFollow(const std::string& root, const std::string& relative, const std::string& shown);
-
-/// Reads an open descriptor to its end, at most `maxBytes` (+1, so the caller can tell "larger").
-std::string readAll(int fd, std::size_t maxBytes);
 
 }  // namespace osclab::grader

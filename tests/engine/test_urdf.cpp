@@ -2,11 +2,16 @@
 // C qd, g, J, Jdot qd to 1e-12 at several states); a hand-written URDF maps as URDF defines
 // (fixed links merged, rotated inertial frames, limits, <dynamics>, the end-effector link); and
 // the malformed corpus in tests/engine/urdf/ is refused with messages naming the file and the
-// joint or link.
+// joint or link; hostile files (deep nesting, a FIFO, NUL bytes) are errors, not crashes or hangs,
+// and hostile names are written as XML that Python's strict parser reads back as they were.
+#include <sys/stat.h>
 #include <unistd.h>
 
+#include <cstdlib>
 #include <filesystem>
+#include <fstream>
 #include <functional>
+#include <iterator>
 #include <random>
 
 #include "engine/model.hpp"
@@ -171,7 +176,7 @@ TEST_CASE("URDF in: what is not a serial revolute chain is refused, naming the f
       {"bad_xml.urdf", {"bad_xml.urdf:8: not valid XML"}},
       {"two_parents.urdf", {"link 'coupler' is the child of joints 'left_pin' and 'right_pin'", "closed loop"}},
       {"only_fixed.urdf", {"no revolute or continuous joint", "'base'", "nothing moves"}},
-      {"no_such_file.urdf", {"cannot open the URDF file", "No such file"}},
+      {"no_such_file.urdf", {"no such URDF file"}},
   };
   for (const Case& c : cases) {
     CAPTURE(c.file);
@@ -187,4 +192,183 @@ TEST_CASE("URDF in: what is not a serial revolute chain is refused, naming the f
                     Contains("end effector link 'gripper' is not a link of the robot 'two_link_urdf'"));
   // Without it, the chain runs into the prismatic finger.
   CHECK_THROWS_WITH(loadUrdf(corpus + "two_link_with_tool.urdf"), Contains("joint 'finger_joint' is prismatic"));
+}
+
+// ---- Hostile input: URDF is the instructor's, but a mistake must still be an error, never a
+// crash or a hang (issue 21). ------------------------------------------------------------------
+
+namespace {
+
+namespace fs = std::filesystem;
+
+struct TempFolder {
+  fs::path path = fs::temp_directory_path() / ("osclab_urdf_hostile_" + std::to_string(::getpid()));
+  TempFolder() { fs::create_directories(path); }
+  ~TempFolder() { fs::remove_all(path); }
+};
+
+void writeText(const fs::path& p, const std::string& text) {
+  std::ofstream(p, std::ios::binary) << text;
+}
+
+std::string readText(const fs::path& p) {
+  std::ifstream in(p, std::ios::binary);
+  return std::string(std::istreambuf_iterator<char>(in), {});
+}
+
+/// `depth` elements open at once: <robot> and depth - 1 <a> inside it, the <a>s on line 3.
+std::string nestedDocument(int depth) {
+  std::string xml = "<?xml version=\"1.0\"?>\n<robot name=\"deep\">\n";
+  for (int i = 1; i < depth; ++i) xml += "<a>";
+  for (int i = 1; i < depth; ++i) xml += "</a>";
+  return xml + "\n</robot>\n";
+}
+
+std::string hex(const std::string& s) {
+  static const char* digits = "0123456789abcdef";
+  std::string out;
+  for (unsigned char c : s) out += {digits[c >> 4], digits[c & 15]};
+  return out;
+}
+
+}  // namespace
+
+TEST_CASE("URDF in: nesting deeper than the limit is an error naming the file, line and depth, not a crash",
+          "[urdf][hostile]") {
+  TempFolder dir;
+  // 200 000 levels overflowed the stack inside TinyXML (SIGSEGV) before the depth was checked.
+  const fs::path deep = dir.path / "deep.urdf";
+  writeText(deep, nestedDocument(200001));
+  const std::string message = messageOf([&] { loadUrdf(deep.string()); });
+  CHECK_THAT(message, Contains(deep.string() + ":3: XML elements nested 200001 deep; osclab reads at most 256"));
+  // At the limit the scan lets the text through (urdfdom then finds no link); one past it, not.
+  CHECK_THAT(messageOf([&] { parseUrdf(nestedDocument(kMaxUrdfDepth), "at_limit.urdf"); }),
+             Contains("at_limit.urdf: not a valid URDF"));
+  CHECK_THAT(messageOf([&] { parseUrdf(nestedDocument(kMaxUrdfDepth + 1), "past_limit.urdf"); }),
+             Contains("past_limit.urdf:3: XML elements nested 257 deep"));
+}
+
+TEST_CASE("URDF in: tags inside comments, CDATA and quoted values are not nesting; inside a <?...?>, they are",
+          "[urdf][hostile]") {
+  // The hand-written corpus file with 300 levels of tags hidden where they are not elements: it
+  // must load as the file itself does.
+  const std::string original = readText(corpus + "two_link_with_tool.urdf");
+  std::string comment = "<!--", cdata = "<![CDATA[";
+  for (int i = 0; i < 300; ++i) comment += " <a>", cdata += " <b>";
+  std::string xml = original;
+  const std::size_t robot = xml.find("<robot");
+  REQUIRE(robot != std::string::npos);
+  xml.insert(xml.find('\n', robot) + 1, comment + " -->\n" + cdata + " ]]>\n");
+  UrdfOptions o;
+  o.endEffectorLink = "tool";
+  const ArmDescription plain = parseUrdf(original, "plain.urdf", o);
+  const ArmDescription back = parseUrdf(xml, "hidden.urdf", o);
+  REQUIRE(back.dof() == plain.dof());
+  CHECK(back.links[1].mass == plain.links[1].mass);
+  CHECK_THAT(Mat(back.endEffector), WithinAbsMatrix(plain.endEffector, 0));
+  // TinyXML ends a processing instruction at its first '>' (the first <a>'s), so the 299 <a>
+  // after it are elements to it, and to the scan: robot + 299 = 300 levels. A scan that skipped
+  // to "?>" would have let them through to the parser.
+  std::string pi = "<?xml version=\"1.0\"?>\n<robot name=\"pi\">\n<?osclab ";
+  for (int i = 0; i < 300; ++i) pi += "<a>";
+  CHECK_THAT(messageOf([&] { parseUrdf(pi + "?>\n</robot>\n", "pi.urdf"); }),
+             Contains("pi.urdf:3: XML elements nested 300 deep"));
+  // A '>' inside a quoted value does not end the tag (300 siblings, not 300 levels), and a '/>'
+  // inside one does not make the element empty (300 levels, not 0).
+  std::string siblings = "<?xml version=\"1.0\"?>\n<robot name=\"q>\">\n";
+  for (int i = 0; i < 300; ++i) siblings += "<a x=\">\" y='>'/>";
+  CHECK_THAT(messageOf([&] { parseUrdf(siblings + "</robot>\n", "siblings.urdf"); }),
+             !Contains("nested") && Contains("siblings.urdf: not a valid URDF"));
+  std::string levels = "<?xml version=\"1.0\"?>\n<robot name=\"q\">\n";
+  for (int i = 0; i < 300; ++i) levels += "<a y='/>'>";
+  for (int i = 0; i < 300; ++i) levels += "</a>";
+  CHECK_THAT(messageOf([&] { parseUrdf(levels + "\n</robot>\n", "levels.urdf"); }),
+             Contains("levels.urdf:3: XML elements nested 301 deep"));
+}
+
+TEST_CASE("URDF in: a FIFO, a folder, a device, a huge file and a NUL byte are refused at once", "[urdf][hostile]") {
+  TempFolder dir;
+  // A FIFO blocked the open forever (nobody writes to it): this test hung under the old code,
+  // ctest's timeout being the guard.
+  const fs::path fifo = dir.path / "pipe.urdf";
+  REQUIRE(::mkfifo(fifo.c_str(), 0600) == 0);
+  CHECK_THAT(messageOf([&] { loadUrdf(fifo.string()); }),
+             Contains(fifo.string() + ": is a FIFO (named pipe), expected a URDF file (.urdf)"));
+  CHECK_THAT(messageOf([&] { loadUrdf(dir.path.string()); }),
+             Contains(dir.path.string() + ": is a folder, expected a URDF file (.urdf)"));
+  CHECK_THAT(messageOf([&] { loadUrdf("/dev/zero"); }), Contains("/dev/zero: is a device, expected a URDF file"));
+  // One byte over the limit (a sparse file: nothing is written).
+  const fs::path huge = dir.path / "huge.urdf";
+  writeText(huge, "");
+  fs::resize_file(huge, kMaxUrdfBytes + 1);
+  CHECK_THAT(messageOf([&] { loadUrdf(huge.string()); }),
+             Contains(huge.string() + ": is larger than 16 MiB, expected a URDF file (.urdf)"));
+  // A NUL byte ended the text for TinyXML, which then read a shorter document than the file.
+  std::string text = readText(corpus + "two_link_with_tool.urdf");
+  std::size_t line5 = 0;
+  for (int k = 1; k < 5; ++k) line5 = text.find('\n', line5) + 1;
+  text.insert(line5, 1, '\0');
+  CHECK_THAT(messageOf([&] { parseUrdf(text, "nul.urdf"); }),
+             Contains("nul.urdf:5: a NUL byte (at byte " + std::to_string(line5 + 1) + "): not XML text"));
+}
+
+TEST_CASE("URDF out: hostile names are written as XML a strict parser reads back as they were", "[urdf][hostile]") {
+  ArmDescription arm = threeLinkPlanarArm();
+  arm.name = "-- evil --> arm <robot> & \"quoted\" 'single'\ttab\nnewline\rcr ---";
+  arm.links[0].name = "a\"/><link name=\"x";
+  arm.links[1].name = "--\t\n\r\x7f";
+  arm.links[2].name = "caf\xc3\xa9 \xe2\x9c\x93 \xf0\x9d\x84\x9e -->";  // café ✓ 𝄞 -->
+  TempFolder dir;
+  const fs::path file = dir.path / "hostile.urdf";
+  writeText(file, toUrdf(arm));
+  // Python's XML parser (expat) is strict: it refuses "--" in a comment, control characters,
+  // bad UTF-8 and unescaped markup. It prints each name as hex, the way it read it.
+  const fs::path script = dir.path / "names.py";
+  writeText(script,
+            "import sys, xml.etree.ElementTree as ET\n"
+            "root = ET.parse(sys.argv[1]).getroot()\n"
+            "print(root.get('name').encode().hex())\n"
+            "for link in root.findall('link'): print(link.get('name').encode().hex())\n"
+            "for joint in root.findall('joint'):\n"
+            "    print(joint.find('parent').get('link').encode().hex(), joint.find('child').get('link').encode().hex())\n");
+  const fs::path out = dir.path / "names.txt";
+  const std::string command = "python3 '" + script.string() + "' '" + file.string() + "' > '" + out.string() + "' 2>&1";
+  INFO(readText(file));
+  REQUIRE(std::system(command.c_str()) == 0);
+  std::vector<std::string> expected = {hex(arm.name), hex("base")};
+  for (const Link& l : arm.links) expected.push_back(hex(l.name));
+  expected.push_back(hex("tool"));
+  std::string parent = "base";
+  for (const Link& l : arm.links) expected.push_back(hex(parent) + " " + hex(l.name)), parent = l.name;
+  expected.push_back(hex(parent) + " " + hex("tool"));
+  std::string want;
+  for (const std::string& line : expected) want += line + "\n";
+  CHECK(readText(out) == want);
+  // And urdfdom reads the same names and the same dynamics.
+  const ArmDescription back = parseUrdf(readText(file), "hostile.urdf", sameTaskAndGravity(arm));
+  CHECK(back.name == arm.name);
+  REQUIRE(back.dof() == 3);
+  for (int i = 0; i < 3; ++i) CHECK(hex(back.links[i].name) == hex(arm.links[i].name));
+  Model a(arm), b(back);
+  CHECK_THAT(b.massMatrix(), WithinAbsMatrix(a.massMatrix(), 1e-12));
+}
+
+TEST_CASE("URDF out: a name XML 1.0 cannot carry is an error naming the field and the character", "[urdf][hostile]") {
+  ArmDescription arm = twoLinkArm();
+  arm.name = std::string("bell\x07", 5);
+  CHECK_THAT(messageOf([&] { toUrdf(arm); }),
+             Contains("the arm's name holds U+0007 (at byte 5), which XML 1.0 cannot carry"));
+  arm.name = "two";
+  arm.links[1].name = "nul" + std::string(1, '\0');
+  CHECK_THAT(messageOf([&] { toUrdf(arm); }), Contains("link 2's name holds U+0000 (at byte 4)"));
+  arm.links[1].name = "not a char \xef\xbf\xbe";  // U+FFFE
+  CHECK_THAT(messageOf([&] { toUrdf(arm); }), Contains("link 2's name holds U+FFFE (at byte 12)"));
+  arm.links[1].name = "latin-1 caf\xe9";
+  CHECK_THAT(messageOf([&] { toUrdf(arm); }), Contains("link 2's name is not valid UTF-8 (at byte 12)"));
+  arm.links[1].name = "surrogate \xed\xa0\x80";  // U+D800 encoded: not UTF-8
+  CHECK_THAT(messageOf([&] { toUrdf(arm); }), Contains("link 2's name is not valid UTF-8 (at byte 11)"));
+  // Nothing is written when the text cannot be made.
+  TempFolder dir;
+  CHECK_THROWS(writeUrdf(arm, (dir.path / "arm.urdf").string()));
+  CHECK(fs::is_empty(dir.path));
 }

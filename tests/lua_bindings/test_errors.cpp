@@ -3,6 +3,12 @@
 // and no C++ exception ever leaves a bound function.
 #include <catch2/catch.hpp>
 
+#include <sys/stat.h>
+#include <unistd.h>
+
+#include <filesystem>
+#include <fstream>
+
 #include "lua_fixture.hpp"
 
 using osclab::test::LuaFixture;
@@ -197,4 +203,31 @@ TEST_CASE("results: unknown channels list the recorded ones", "[lua][errors][res
                     StartsWith("snippet:1: bad argument #1 to 'channel' (no channel 'torque' (channels: t, q, qd,"));
   CHECK_THROWS_WITH(lua.run("return res.qdd"), StartsWith("snippet:1: Result has no field 'qdd'; did you mean 'qd'?"));
   CHECK_THROWS_WITH(lua.run("res.status = 'ok'"), "snippet:1: Result is read-only");
+}
+
+TEST_CASE("load_urdf and to_urdf: a FIFO, deep nesting and a name XML cannot hold are errors at the script's line",
+          "[lua][errors][urdf]") {
+  namespace fs = std::filesystem;
+  const fs::path dir = fs::temp_directory_path() / ("osclab_lua_urdf_" + std::to_string(::getpid()));
+  fs::create_directories(dir);
+  LuaFixture lua;
+  // A FIFO would block load_urdf forever (this test hung under the old code).
+  const std::string fifo = (dir / "pipe.urdf").string();
+  REQUIRE(::mkfifo(fifo.c_str(), 0600) == 0);
+  CHECK_THROWS_WITH(lua.run("osclab.load_urdf('" + fifo + "')"),
+                    "snippet:1: " + fifo + ": is a FIFO (named pipe), expected a URDF file (.urdf)");
+  // 100 000 levels crashed osclab inside the XML parser.
+  const std::string deep = (dir / "deep.urdf").string();
+  {
+    std::ofstream out(deep);
+    out << "<robot name=\"deep\">\n";
+    for (int i = 0; i < 100000; ++i) out << "<a>";
+  }
+  CHECK_THROWS_WITH(lua.run("osclab.load_urdf('" + deep + "')"),
+                    "snippet:1: " + deep + ":2: XML elements nested 100001 deep; osclab reads at most 256 (a URDF "
+                    "needs about 5: robot > link > visual > geometry > mesh)");
+  CHECK_THROWS_WITH(lua.run("osclab.two_link_arm{ name = 'esc\\27[2J' }:to_urdf('arm.urdf')"),
+                    "snippet:1: the arm's name holds U+001B (at byte 4), which XML 1.0 cannot carry (control "
+                    "characters other than tab, newline and CR, U+FFFE, U+FFFF): it cannot be written as URDF");
+  fs::remove_all(dir);
 }
