@@ -3,12 +3,13 @@
 # whole test suite there, beside the usual build against the system's Simbody 3.7.
 #
 #   tools/check-simbody-3.6.sh                 # Simbody in /opt/simbody-3.6.1, osclab in ./build-simbody36
-#   PREFIX=... BUILD_DIR=... JOBS=... SIMBODY_BUILD_SCRIPT=... tools/check-simbody-3.6.sh
+#   PREFIX=... BUILD_DIR=... JOBS=... SIMBODY_BUILD_SCRIPT=... CC=... CXX=... tools/check-simbody-3.6.sh
 #
 # If PREFIX holds no Simbody yet, it is built there first with build-simbody.sh (Simbody 3.6.1's
 # source and build script, kept outside this repository: SIMBODY_BUILD_SCRIPT, or
-# ../shared/simbody/build-simbody.sh beside the checkout; ~10 min on 2 cores). Exits non-zero
-# unless osclab is linked against 3.6 and every test passes.
+# ../shared/simbody/build-simbody.sh beside the checkout; ~10 min on 2 cores). CC and CXX choose
+# the compilers of both builds (tools/check-ubuntu-22.04.sh sets GCC 11's). Prints how long each
+# step took. Exits non-zero unless osclab is linked against 3.6 and every test passes.
 set -euo pipefail
 
 here="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
@@ -17,8 +18,8 @@ build_dir="${BUILD_DIR:-$here/build-simbody36}"
 jobs="${JOBS:-$(nproc)}"
 case "${1:-}" in
   "") ;;
-  -h|--help) sed -n '2,11p' "$0"; exit 0 ;;
-  *) echo "check-simbody-3.6.sh: unknown argument '$1' (expected none or --help; settings are PREFIX=, BUILD_DIR=, JOBS=)" >&2; exit 2 ;;
+  -h|--help) sed -n '2,12p' "$0"; exit 0 ;;
+  *) echo "check-simbody-3.6.sh: unknown argument '$1' (expected none or --help; settings are PREFIX=, BUILD_DIR=, JOBS=, CC=, CXX=)" >&2; exit 2 ;;
 esac
 
 config="$prefix/lib/cmake/simbody/SimbodyConfig.cmake"
@@ -34,8 +35,10 @@ if [ ! -f "$config" ]; then
     echo "  set SIMBODY_BUILD_SCRIPT to Simbody 3.6.1's build script, or PREFIX to where 3.6.1 is installed" >&2
     exit 1
   fi
-  echo "check-simbody-3.6.sh: building Simbody 3.6.1 into $prefix with $script"
-  "$script" "$prefix"
+  echo "check-simbody-3.6.sh: building Simbody 3.6.1 into $prefix with $script${CXX:+ (CXX=$CXX)}"
+  start=$(date +%s)
+  "$script" "$prefix"  # CMake takes CC and CXX from the environment
+  echo "check-simbody-3.6.sh: Simbody built in $(( $(date +%s) - start )) s"
 fi
 
 version_file="$prefix/lib/cmake/simbody/SimbodyConfigVersion.cmake"
@@ -48,8 +51,12 @@ esac
 # The test binaries run at build time too (Catch2's test discovery), so the library path is
 # needed for the build as well as for ctest.
 export LD_LIBRARY_PATH="$prefix/lib${LD_LIBRARY_PATH:+:$LD_LIBRARY_PATH}"
-cmake -S "$here" -B "$build_dir" -DCMAKE_BUILD_TYPE=RelWithDebInfo -DSimbody_DIR="$prefix/lib/cmake/simbody"
+compiler=()
+[ -z "${CXX:-}" ] || compiler=(-DCMAKE_CXX_COMPILER="$CXX")
+start=$(date +%s)
+cmake -S "$here" -B "$build_dir" -DCMAKE_BUILD_TYPE=RelWithDebInfo -DSimbody_DIR="$prefix/lib/cmake/simbody" "${compiler[@]}"
 cmake --build "$build_dir" -j "$jobs"
+echo "check-simbody-3.6.sh: osclab built in $(( $(date +%s) - start )) s with $(sed -n 's/^CMAKE_CXX_COMPILER:[A-Z]*=//p' "$build_dir/CMakeCache.txt")"
 
 # Simbody's library names carry the minor version (libSimTKsimbody.so.3.6), so this shows
 # which one the program really loads (osclab-core: the small osclab front end links no Simbody).
@@ -60,5 +67,7 @@ case "$linked" in
   *) echo "check-simbody-3.6.sh: osclab-core does not load Simbody from $prefix" >&2; exit 1 ;;
 esac
 
+start=$(date +%s)
 ctest --test-dir "$build_dir" -j "$jobs" --output-on-failure
+echo "check-simbody-3.6.sh: the suite ran in $(( $(date +%s) - start )) s"
 echo "check-simbody-3.6.sh: the whole suite passed against Simbody $found ($(git -C "$here" rev-parse --short HEAD 2>/dev/null || echo 'no git'))"
