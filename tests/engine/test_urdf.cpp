@@ -248,7 +248,7 @@ TEST_CASE("URDF in: nesting deeper than the limit is an error naming the file, l
              Contains("past_limit.urdf:3: XML elements nested 257 deep"));
 }
 
-TEST_CASE("URDF in: tags inside comments, CDATA and quoted values are not nesting; inside a <?...?>, they are",
+TEST_CASE("URDF in: tags inside comments, CDATA and quoted values are not nesting, inside a <?...?> they are",
           "[urdf][hostile]") {
   // The hand-written corpus file with 300 levels of tags hidden where they are not elements: it
   // must load as the file itself does.
