@@ -24,6 +24,8 @@
 //    of showing addresses, and pairs/next visit keys in an order of the keys alone.
 #include "grader/student_state.hpp"
 
+#include "grader/cpu_wait.hpp"
+
 #include "grader/untrusted.hpp"
 
 #include <algorithm>
@@ -76,6 +78,11 @@ using Clock = std::chrono::steady_clock;
 
 constexpr int kHookInterval = 100;           // VM instructions between hook calls (see below)
 constexpr auto kSlowInterval = std::chrono::milliseconds(5);
+// The hang guard does not count a call's waits for a processor (cpu_wait.hpp): their baseline is
+// read once a call has run this long (shorter calls never pay for the read), and the guard is
+// moved at most this many times its length, so a machine that never runs the call still ends it.
+constexpr auto kWaitBaselineAfter = std::chrono::milliseconds(50);
+constexpr double kMostGuardStretch = 10;
 // The per-call CPU-time limit is counted by a timer on the thread's CPU clock: a signal every
 // kCpuTickNs of CPU time the thread uses (see onCpuTick).
 constexpr long kCpuTickNs = 10'000'000;
@@ -140,6 +147,9 @@ struct Sandbox {
   timer_t cpuTimer{};
   bool hasCpuTimer = false;
   Clock::time_point callStart{}, deadline{};  // deadline: the hang guard
+  // The thread's wait for a processor when the call began, estimated once it has run
+  // kWaitBaselineAfter (-1: not yet; see noteWaitBaseline).
+  double waitAtCallStart = -1;
   Clock::time_point lastHook{};
   int slowIntervals = 0;     // consecutive hook intervals slower than kSlowInterval
   double cpuAtSlowHook = -1; // the thread's CPU clock at the hook that ended the last slow interval
@@ -383,6 +393,29 @@ void charge(lua_State* L, double units) {
   checkBudgets(L, I);
 }
 
+// The thread's wait for a processor when the call began: its wait now, less the time since then
+// that it did not run (the call's CPU ticks say how long it ran, to 10 ms). Read once per call,
+// once it has lasted kWaitBaselineAfter, so that short calls never pay for the system call.
+void noteWaitBaseline(Impl* I, Clock::time_point now) {
+  const double sinceStart = std::chrono::duration<double>(now - I->callStart).count();
+  const double ran = static_cast<double>(I->callTicks) * kCpuTickNs * 1e-9;
+  I->waitAtCallStart = secondsWaitingForCpu() - std::max(0.0, sinceStart - ran);
+}
+
+// The hang guard's deadline has passed: moves it by the time the thread has spent waiting for
+// a processor since the call began (cpu_wait.hpp), up to kMostGuardStretch times the guard,
+// and says whether that put the deadline ahead again. Read only when a deadline passes.
+bool guardMovedByWaiting(Impl* I) {
+  if (I->waitAtCallStart < 0) return false;
+  const double waited = std::max(0.0, secondsWaitingForCpu() - I->waitAtCallStart);
+  const double stretch = std::min(waited, (kMostGuardStretch - 1) * I->limits.callWallSeconds);
+  const auto moved = I->callStart + std::chrono::duration_cast<Clock::duration>(
+                                        std::chrono::duration<double>(I->limits.callWallSeconds + stretch));
+  if (moved <= wallNow()) return false;
+  I->deadline = moved;
+  return true;
+}
+
 void countHook(lua_State* L, lua_Debug*) {
   Impl* I = implOf(L);
   if (!I->running) return;
@@ -390,13 +423,14 @@ void countHook(lua_State* L, lua_Debug*) {
   I->instructions += interval;
   checkBudgets(L, I);
   const auto now = wallNow();
-  if (now > I->deadline) {
-    // The CPU-time limit has not stopped the call (the CPU timer counts every 10 ms of it), so
-    // the thread got less than that in callWallSeconds (four times as long): the machine, not
-    // the code, is slow.
+  if (I->waitAtCallStart < 0 && now - I->callStart > kWaitBaselineAfter) noteWaitBaseline(I, now);
+  if (now > I->deadline && !guardMovedByWaiting(I)) {
+    // The CPU-time limit has not stopped the call (the CPU timer counts every 10 ms of it), and
+    // the thread was neither running nor waiting for a processor for callWallSeconds: the
+    // machine, not the code, stalled.
     I->stop(Abort::Overloaded, "the machine was overloaded: " + (I->function ? "the call to '" + *I->function + "'" : "loading " + I->displayName) +
                                    " did not finish within " + secondsText(I->limits.callWallSeconds) +
-                                   " of wall-clock time, though it had not used its " +
+                                   " of wall-clock time (not counting its waits for a processor), though it had not used its " +
                                    secondsText(I->limits.callCpuSeconds) + " of CPU time (the hang guard)");
     raiseAbort(L, I);
   }
@@ -1898,6 +1932,7 @@ void beginCall(Impl* I, const std::string* function) {
   I->callTicks = 0;
   I->cpuOver = 0;
   I->callStart = I->lastHook = wallNow();
+  I->waitAtCallStart = -1;
   I->deadline = I->callStart + std::chrono::duration_cast<Clock::duration>(
                                    std::chrono::duration<double>(I->limits.callWallSeconds));
   // Back to one hook per kHookInterval instructions if a slow call switched it to every

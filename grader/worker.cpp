@@ -1,6 +1,8 @@
 // Forked, resource-limited execution of one grading job. See worker.hpp and docs/sandbox.md.
 #include "grader/worker.hpp"
 
+#include "grader/cpu_wait.hpp"
+
 #include <cerrno>
 #include <chrono>
 #include <csignal>
@@ -289,6 +291,25 @@ std::string signalName(int sig) {
 
 }  // namespace
 
+
+namespace {
+using Clock = std::chrono::steady_clock;
+constexpr double kMostKillTimerStretch = 10;  // the kill timer moves at most this many times its length
+
+// The kill timer `deadline` (`wallSeconds` after `start`) has passed: moves it by the time the
+// child has spent waiting for a processor (cpu_wait.hpp), up to kMostKillTimerStretch times its
+// length, and says whether that put it ahead again. A loaded machine makes a run slower by the
+// wall clock, never "killed after the wall-clock limit"; a child that neither runs nor waits to
+// run (blocked, deadlocked) is still killed on time.
+bool killTimerMovedByWaiting(pid_t pid, Clock::time_point start, double wallSeconds, Clock::time_point& deadline) {
+  const double stretch = std::min(secondsWaitingForCpu(pid), (kMostKillTimerStretch - 1) * wallSeconds);
+  const auto moved = start + std::chrono::duration_cast<Clock::duration>(std::chrono::duration<double>(wallSeconds + stretch));
+  if (moved <= Clock::now()) return false;
+  deadline = moved;
+  return true;
+}
+}  // namespace
+
 WorkerOutcome runIsolated(const std::function<std::string()>& job, const WorkerLimits& limits) {
   using Clock = std::chrono::steady_clock;
   int fds[2];
@@ -314,18 +335,20 @@ WorkerOutcome runIsolated(const std::function<std::string()>& job, const WorkerL
   ::setpgid(pid, pid);  // also done by the child; whichever runs first wins the race
 
   WorkerOutcome out;
-  const auto deadline = start + std::chrono::duration_cast<Clock::duration>(
-                                    std::chrono::duration<double>(limits.wallSeconds));
+  auto deadline = start + std::chrono::duration_cast<Clock::duration>(std::chrono::duration<double>(limits.wallSeconds));
+  // Past the deadline, the kill timer is first moved by the child's waits for a processor.
+  const auto pastKillTimer = [&] { return !killTimerMovedByWaiting(pid, start, limits.wallSeconds, deadline); };
   std::string buffer;
   bool timedOut = false, tooLarge = false;
   const std::size_t maxBytes = limits.maxOutputBytes + kHeaderBytes;
   char chunk[65536];
   for (;;) {
     auto left = std::chrono::duration_cast<std::chrono::milliseconds>(deadline - Clock::now());
-    if (left.count() <= 0) {
+    if (left.count() <= 0 && pastKillTimer()) {
       timedOut = true;
       break;
     }
+    left = std::chrono::duration_cast<std::chrono::milliseconds>(deadline - Clock::now());
     pollfd p{fds[0], POLLIN, 0};
     int r = ::poll(&p, 1, static_cast<int>(std::min<long long>(left.count() + 1, 1 << 30)));
     if (r < 0 && errno == EINTR) continue;
@@ -355,10 +378,11 @@ WorkerOutcome runIsolated(const std::function<std::string()>& job, const WorkerL
       if (r == 0 && info.si_pid == pid) break;
       if (r < 0 && errno != EINTR) break;
       auto left = std::chrono::duration_cast<std::chrono::milliseconds>(deadline - Clock::now());
-      if (left.count() <= 0) {
+      if (left.count() <= 0 && pastKillTimer()) {
         timedOut = true;
         break;
       }
+      left = std::chrono::duration_cast<std::chrono::milliseconds>(deadline - Clock::now());
       if (pidfd >= 0) {
         pollfd p{pidfd, POLLIN, 0};
         ::poll(&p, 1, static_cast<int>(std::min<long long>(left.count() + 1, 1 << 30)));

@@ -3,6 +3,7 @@
 # osclab_grader), so these tests do not depend on the rest of the grader; without the Lua
 # bindings (osclab_lua) they are built without vectors and matrices.
 add_library(osclab_sandbox_dev STATIC
+    "${PROJECT_SOURCE_DIR}/grader/cpu_wait.cpp"
     "${PROJECT_SOURCE_DIR}/grader/student_state.cpp"
     "${PROJECT_SOURCE_DIR}/grader/untrusted.cpp"
     "${PROJECT_SOURCE_DIR}/grader/worker.cpp")

@@ -2,8 +2,14 @@
 #include <catch2/catch.hpp>
 
 #include <cmath>
+#include <sched.h>
+#include <signal.h>
+#include <sys/prctl.h>
 #include <sys/stat.h>
+#include <sys/wait.h>
+#include <unistd.h>
 
+#include "grader/cpu_wait.hpp"
 #include "grader/student_state.hpp"
 #include "grader/worker.hpp"
 #include "sandbox_support.hpp"
@@ -728,4 +734,61 @@ TEST_CASE("pairs and next visit keys in an order of the keys alone", "[sandbox][
   CHECK(callString(s.state, "viaPairs") == expected);
   CHECK(callString(s.state, "viaNext") == expected);
   CHECK(callString(s.state, "removing") == std::to_string(strings.size() + numbers.size() + 2) + " nil");
+}
+
+namespace {
+/// While it lives, this thread and a busy child process share one processor (CPU 0), so the
+/// thread waits for it about half the time, whatever else the machine does.
+struct SharedProcessor {
+  cpu_set_t before{};
+  pid_t hog = -1;
+  SharedProcessor() {
+    cpu_set_t one;
+    CPU_ZERO(&one);
+    CPU_SET(0, &one);
+    ::sched_getaffinity(0, sizeof before, &before);
+    ::sched_setaffinity(0, sizeof one, &one);  // this thread
+    hog = ::fork();
+    if (hog == 0) {
+      ::prctl(PR_SET_PDEATHSIG, SIGKILL);
+      for (volatile unsigned long k = 0;; k = k + 1) {
+      }
+    }
+  }
+  ~SharedProcessor() {
+    if (hog > 0) ::kill(hog, SIGKILL), ::waitpid(hog, nullptr, 0);
+    ::sched_setaffinity(0, sizeof before, &before);
+  }
+};
+}  // namespace
+
+TEST_CASE("a thread's waits for a processor are read from the scheduler", "[sandbox][load]") {
+  const double before = osclab::grader::secondsWaitingForCpu();
+  SharedProcessor shared;
+  // 0.3 s of CPU with a busy process on the same processor: the scheduler makes this thread wait
+  // for it at least part of that time (CFS shares one CPU between the two).
+  const auto end = std::chrono::steady_clock::now() + std::chrono::milliseconds(600);
+  for (volatile unsigned long k = 0; std::chrono::steady_clock::now() < end; k = k + 1) {
+  }
+  CHECK(osclab::grader::secondsWaitingForCpu() - before > 0.05);
+}
+
+TEST_CASE("the hang guard does not count a call's waits for a processor: a busy machine slows a call, "
+          "the CPU-time limit still stops it", "[sandbox][load]") {
+  // Sharing one processor with a busy process, the call gets about half of it: it reaches its
+  // 0.3 s of CPU time after about 0.6 s, past the 0.45 s hang guard by the wall clock. The time it
+  // waited is not the call's, so the CPU-time limit decides, as on an idle machine (before, this
+  // was "the machine was overloaded", not graded).
+  SandboxLimits l = fastLimits();
+  l.callCpuSeconds = 0.3;
+  l.callWallSeconds = 0.45;
+  l.callInstructions = 1'000'000'000'000;
+  l.runInstructions = 1'000'000'000'000;
+  l.memoryBytes = 64u << 20;
+  Loaded s("return { f = function() local a, b = string.rep('a', 1 << 22) .. 'b', string.rep('a', 1 << 22) .. 'c'\n"
+           "  local n = 0; while true do if a < b then n = n + 1 end end end }", l);
+  SharedProcessor shared;
+  auto e = errorOf([&] { callNumbers(s.state, "f", 0, 0); });
+  CHECK(e.kind() == Kind::Timeout);
+  CHECK(std::string(e.what()) == "timeout: the call to 'f' used more than 0.3 s of CPU time (the per-call CPU-time limit)");
 }
