@@ -24,4 +24,9 @@ double secondsWaitingForCpu(pid_t tid) {
   return static_cast<double>(waiting) * 1e-9;
 }
 
+double guardStretchSeconds(double waitedSeconds, double guardSeconds) {
+  constexpr double kMostStretch = 9;  // times the guard
+  return waitedSeconds <= 0 ? 0 : waitedSeconds < kMostStretch * guardSeconds ? waitedSeconds : kMostStretch * guardSeconds;
+}
+
 }  // namespace osclab::grader

@@ -14,4 +14,9 @@ namespace osclab::grader {
 /// so the guards then fall back to the plain wall clock.
 double secondsWaitingForCpu(pid_t tid = 0);
 
+/// How far a hang guard of `guardSeconds` moves for `waitedSeconds` of waiting for a processor:
+/// all of it, up to 9 times the guard (so the guard ends a call that the machine never runs,
+/// after at most 10 times its length). Both guards (the sandbox's, the worker's) use this rule.
+double guardStretchSeconds(double waitedSeconds, double guardSeconds);
+
 }  // namespace osclab::grader

@@ -80,9 +80,8 @@ constexpr int kHookInterval = 100;           // VM instructions between hook cal
 constexpr auto kSlowInterval = std::chrono::milliseconds(5);
 // The hang guard does not count a call's waits for a processor (cpu_wait.hpp): their baseline is
 // read once a call has run this long (shorter calls never pay for the read), and the guard is
-// moved at most this many times its length, so a machine that never runs the call still ends it.
+// moved at most guardStretchSeconds allows, so a machine that never runs the call still ends it.
 constexpr auto kWaitBaselineAfter = std::chrono::milliseconds(50);
-constexpr double kMostGuardStretch = 10;
 // The per-call CPU-time limit is counted by a timer on the thread's CPU clock: a signal every
 // kCpuTickNs of CPU time the thread uses (see onCpuTick).
 constexpr long kCpuTickNs = 10'000'000;
@@ -403,12 +402,11 @@ void noteWaitBaseline(Impl* I, Clock::time_point now) {
 }
 
 // The hang guard's deadline has passed: moves it by the time the thread has spent waiting for
-// a processor since the call began (cpu_wait.hpp), up to kMostGuardStretch times the guard,
+// a processor since the call began (cpu_wait.hpp: guardStretchSeconds),
 // and says whether that put the deadline ahead again. Read only when a deadline passes.
 bool guardMovedByWaiting(Impl* I) {
   if (I->waitAtCallStart < 0) return false;
-  const double waited = std::max(0.0, secondsWaitingForCpu() - I->waitAtCallStart);
-  const double stretch = std::min(waited, (kMostGuardStretch - 1) * I->limits.callWallSeconds);
+  const double stretch = guardStretchSeconds(secondsWaitingForCpu() - I->waitAtCallStart, I->limits.callWallSeconds);
   const auto moved = I->callStart + std::chrono::duration_cast<Clock::duration>(
                                         std::chrono::duration<double>(I->limits.callWallSeconds + stretch));
   if (moved <= wallNow()) return false;

@@ -294,15 +294,14 @@ std::string signalName(int sig) {
 
 namespace {
 using Clock = std::chrono::steady_clock;
-constexpr double kMostKillTimerStretch = 10;  // the kill timer moves at most this many times its length
 
 // The kill timer `deadline` (`wallSeconds` after `start`) has passed: moves it by the time the
-// child has spent waiting for a processor (cpu_wait.hpp), up to kMostKillTimerStretch times its
-// length, and says whether that put it ahead again. A loaded machine makes a run slower by the
-// wall clock, never "killed after the wall-clock limit"; a child that neither runs nor waits to
-// run (blocked, deadlocked) is still killed on time.
+// child has spent waiting for a processor (cpu_wait.hpp: guardStretchSeconds), and says
+// whether that put it ahead again. A loaded machine makes a run slower by the wall clock, never
+// "killed after the wall-clock limit"; a child that neither runs nor waits to run (blocked,
+// deadlocked) is still killed on time.
 bool killTimerMovedByWaiting(pid_t pid, Clock::time_point start, double wallSeconds, Clock::time_point& deadline) {
-  const double stretch = std::min(secondsWaitingForCpu(pid), (kMostKillTimerStretch - 1) * wallSeconds);
+  const double stretch = guardStretchSeconds(secondsWaitingForCpu(pid), wallSeconds);
   const auto moved = start + std::chrono::duration_cast<Clock::duration>(std::chrono::duration<double>(wallSeconds + stretch));
   if (moved <= Clock::now()) return false;
   deadline = moved;
