@@ -22,6 +22,11 @@ find_package(Simbody 3.6 REQUIRED CONFIG)
 message(STATUS "osclab: Simbody ${Simbody_VERSION} from ${Simbody_DIR}")
 find_package(Eigen3 3.3 REQUIRED NO_MODULE)
 find_package(urdfdom REQUIRED CONFIG)  # liburdfdom-dev: URDF in (engine/urdf.cpp)
+# TinyXML 1 (libtinyxml-dev), for the line of an XML error in a URDF (engine/urdf.cpp). urdfdom 3
+# (Debian 12, Ubuntu 22.04) parses with it and pulls it in; urdfdom 4 (Ubuntu 24.04) parses with
+# TinyXML2 instead, so it is found and linked here by name.
+find_path(TINYXML_INCLUDE_DIR tinyxml.h REQUIRED)
+find_library(TINYXML_LIBRARY tinyxml REQUIRED)
 find_package(PkgConfig REQUIRED)
 pkg_check_modules(LUA REQUIRED IMPORTED_TARGET lua5.4)
 

@@ -28,7 +28,7 @@ done
 packages=(
   build-essential cmake pkg-config ccache
   libsimbody-dev libeigen3-dev liblua5.4-dev lua5.4
-  catch2 libcli11-dev nlohmann-json3-dev liburdfdom-dev libreadline-dev
+  catch2 libcli11-dev nlohmann-json3-dev liburdfdom-dev libtinyxml-dev libreadline-dev
   gnuplot-nox zip unzip libxml2-utils
   chromium libpng-dev xvfb xauth imagemagick python3
 )

@@ -9,7 +9,9 @@ endif()
 file(GLOB engine_sources CONFIGURE_DEPENDS ${engine_globs})
 add_library(osclab_engine STATIC ${engine_sources})
 target_include_directories(osclab_engine PUBLIC "${CMAKE_CURRENT_SOURCE_DIR}/..")
-target_link_libraries(osclab_engine PUBLIC Eigen3::Eigen PRIVATE SimTKsimbody urdfdom::urdfdom_model osclab_warnings)
+target_link_libraries(osclab_engine PUBLIC Eigen3::Eigen PRIVATE SimTKsimbody urdfdom::urdfdom_model "${TINYXML_LIBRARY}"
+                      osclab_warnings)
+target_include_directories(osclab_engine PRIVATE "${TINYXML_INCLUDE_DIR}")
 # Debian's libSimTKcommon is built without NDEBUG, and the layout of SimTK::StateImpl (inline in
 # its headers) depends on NDEBUG: a Release/RelWithDebInfo translation unit with -DNDEBUG
 # corrupts memory in realizeTopology(). Undo -DNDEBUG for the engine (it also keeps Eigen's

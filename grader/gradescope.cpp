@@ -93,12 +93,12 @@ deb $mirror $codename-security universe"
 fi
 
 packages=(build-essential cmake pkg-config libsimbody-dev libeigen3-dev liblua5.4-dev
-          libcli11-dev nlohmann-json3-dev liburdfdom-dev gnuplot-nox)
+          libcli11-dev nlohmann-json3-dev liburdfdom-dev libtinyxml-dev gnuplot-nox)
 as_root apt-get update -qq
 as_root apt-get install -y -qq --no-install-recommends "${packages[@]}" ||
   fail "apt-get could not install ${packages[*]} on $pretty (see its message above)"
 [ "$dry_run" = 1 ] || dpkg-query -W -f='setup.sh:   ${Package} ${Version}\n' libsimbody-dev libeigen3-dev liblua5.4-dev \
-  libcli11-dev nlohmann-json3-dev cmake g++
+  libcli11-dev nlohmann-json3-dev liburdfdom-dev libtinyxml-dev cmake g++
 
 jobs="$(nproc 2>/dev/null || echo 2)"
 run cmake -S "$here/osclab" -B "$here/build" -DCMAKE_BUILD_TYPE=Release -DBUILD_TESTING=OFF -DCMAKE_INSTALL_PREFIX="$prefix"

@@ -1,8 +1,13 @@
 #include "lua_bindings/runtime.hpp"
 
 #include <algorithm>
+#include <cctype>
 #include <cmath>
 #include <cstdio>
+#include <cstring>
+#include <sstream>
+
+#include "engine/files.hpp"
 
 #include "lua_bindings/matrix.hpp"
 #include "lua_bindings/osclab_lua.hpp"
@@ -192,6 +197,86 @@ std::string closestMatch(const std::string& word, const std::vector<std::string>
   return s;
 }
 
+// ---- Placing an option's error at its field's line --------------------------------------------
+
+int argErrorAtLine(lua_State* L, int arg, const char* message, int line) {
+  lua_Debug ar;
+  const char* name = "?";
+  if (lua_getstack(L, 0, &ar) && lua_getinfo(L, "n", &ar)) {
+    if (ar.namewhat && std::strcmp(ar.namewhat, "method") == 0) --arg;  // as luaL_argerror
+    if (ar.name) name = ar.name;
+  }
+  std::string where;
+  if (lua_getstack(L, 1, &ar) && lua_getinfo(L, "S", &ar)) where = cat(ar.short_src, ":", line, ": ");
+  lua_pushfstring(L, "%sbad argument #%d to '%s' (%s)", where.c_str(), arg, name, message);
+  return lua_error(L);
+}
+
+namespace {
+
+/// True if `text` at `at` holds `key` as a whole name followed by `=` (not `==`).
+bool assignsKey(const std::string& text, std::size_t at, const std::string& key) {
+  auto nameChar = [](char c) { return std::isalnum(static_cast<unsigned char>(c)) || c == '_'; };
+  std::size_t end = at + key.size();
+  if (text.compare(at, key.size(), key) != 0) return false;
+  if ((at > 0 && nameChar(text[at - 1])) || (end < text.size() && nameChar(text[end]))) return false;
+  while (end < text.size() && (text[end] == ' ' || text[end] == '\t')) ++end;
+  return end < text.size() && text[end] == '=' && (end + 1 >= text.size() || text[end + 1] != '=');
+}
+
+/// The offset of the start of line `line` (1-based) of `text`, or npos.
+std::size_t lineStart(const std::string& text, int line) {
+  std::size_t pos = 0;
+  for (int l = 1; l < line && pos != std::string::npos; ++l) {
+    pos = text.find('\n', pos);
+    if (pos != std::string::npos) ++pos;
+  }
+  return pos;
+}
+
+/// Scans the table constructor that opens on the line `first` (1-based) of `source` for the
+/// field `key = ...`: its line, or 0. Strings and comments are skipped roughly (enough for
+/// option tables); the scan ends where the constructor's braces close.
+int findFieldLine(const std::string& source, int first, const std::string& key) {
+  std::size_t i = lineStart(source, first);
+  int line = first, depth = 0;
+  bool opened = false;
+  for (; i < source.size(); ++i) {
+    char c = source[i];
+    if (c == '\n') {
+      if (!opened) return 0;  // the call's line opened no table: the table was built elsewhere
+      ++line;
+    } else if (c == '-' && source.compare(i, 2, "--") == 0) {
+      i = source.find('\n', i);  // a comment, to the end of its line
+      if (i == std::string::npos) return 0;
+      --i;
+    } else if (c == '"' || c == '\'') {
+      for (++i; i < source.size() && source[i] != c && source[i] != '\n'; ++i) i += source[i] == '\\';
+    } else if (c == '{') {
+      ++depth, opened = true;
+    } else if (c == '}') {
+      if (--depth == 0) return 0;
+    } else if (opened && assignsKey(source, i, key)) {
+      return line;
+    }
+  }
+  return 0;
+}
+
+}  // namespace
+
+int fieldLine(lua_State* L, const std::string& key) {
+  lua_Debug ar;
+  if (key.empty() || !lua_getstack(L, 1, &ar) || !lua_getinfo(L, "Sl", &ar)) return 0;
+  if (ar.source[0] != '@' || ar.currentline <= 0) return 0;  // only a script read from a file
+  try {
+    std::string text = readRegularFile(ar.source + 1, ar.source + 1, {"script", "a Lua script", 16u << 20});
+    return findFieldLine(text, ar.currentline, key);
+  } catch (const std::exception&) {
+    return 0;  // unreadable now: the error keeps the call's line
+  }
+}
+
 Options::Options(lua_State* L, int idx, int arg, std::vector<const char*> valid, std::string where)
     : L_(L), idx_(lua_absindex(L, idx)), arg_(arg), where_(std::move(where)) {
   if (lua_type(L, idx_) != LUA_TTABLE) {
@@ -215,7 +300,8 @@ Options::Options(lua_State* L, int idx, int arg, std::vector<const char*> valid,
     std::string noun = where_.empty() ? "option" : "field";
     throw ArgError(arg_, cat(where_.empty() ? "" : where_ + ": ", "unknown ", noun, " ", shown,
                              hint.empty() ? "" : "; did you mean '" + hint + "'?",
-                             "; valid ", noun, "s: ", joinNames(names)));
+                             "; valid ", noun, "s: ", joinNames(names)),
+                   fieldLine(L, key));
   }
 }
 
@@ -224,7 +310,7 @@ std::string Options::describe(const char* key) const {
 }
 
 void Options::fail(const char* key, const std::string& message) const {
-  throw ArgError(arg_, describe(key) + ": " + message);
+  throw ArgError(arg_, describe(key) + ": " + message, fieldLine(L_, key));
 }
 
 void Options::missing(const char* key, const std::string& expected) const {

@@ -23,12 +23,20 @@ extern "C" {
 namespace osclab::lua {
 
 /// An error in argument `arg` of the running function: becomes lauxlib's
-/// "bad argument #arg to 'fn' (message)".
+/// "bad argument #arg to 'fn' (message)", placed at `line` of the calling chunk when that is
+/// known (the line of a misspelt field inside a table constructor that spans lines: fieldLine),
+/// else at the line of the call, as lauxlib places it.
 class ArgError : public std::runtime_error {
  public:
-  ArgError(int arg, const std::string& message) : std::runtime_error(message), arg(arg) {}
+  ArgError(int arg, const std::string& message, int line = 0)
+      : std::runtime_error(message), arg(arg), line(line) {}
   int arg;
+  int line;
 };
+
+/// Raises "chunk:line: bad argument #arg to 'fn' (message)" as luaL_argerror does, but at
+/// `line` of the calling chunk rather than at the line of the call.
+int argErrorAtLine(lua_State* L, int arg, const char* message, int line);
 
 /// A plain Lua error: raised with the position of the Lua code that called the function.
 class LuaError : public std::runtime_error {
@@ -64,12 +72,13 @@ void chargeWork(lua_State* L, double units);
 /// refused argument (ArgError) is noted (noteRefusal) before the error is raised.
 template <int (*F)(lua_State*)>
 int wrap(lua_State* L) {
-  int kind = 0, arg = 0;
+  int kind = 0, arg = 0, line = 0;
   try {
     return F(L);
   } catch (const ArgError& e) {
     kind = 1;
     arg = e.arg;
+    line = e.line;
     lua_pushstring(L, e.what());
   } catch (const OperandsRefused& e) {
     kind = 3;
@@ -84,6 +93,7 @@ int wrap(lua_State* L) {
   // Here the try block's objects are destroyed: longjmp is safe.
   if (kind == 1) {
     noteRefusal(L, arg > 0 && arg < lua_gettop(L) ? arg : 0, 0);  // the message is on top
+    if (line > 0) return argErrorAtLine(L, arg, lua_tostring(L, -1), line);
     return luaL_argerror(L, arg, lua_tostring(L, -1));
   }
   if (kind == 3) noteRefusal(L, 1, 0, 2);
@@ -156,6 +166,11 @@ int gcUserdata(lua_State* L) {
 void setFunctions(lua_State* L, const luaL_Reg* fns);
 
 // ---- Option tables ---------------------------------------------------------------------------
+
+/// The line of the field `key = ...` in the table constructor that the calling Lua function
+/// passes on its current line (`osclab.simulate{` with one field a line), or 0 when it cannot be
+/// told: a chunk not read from a file, a table built before the call, a key not written there.
+int fieldLine(lua_State* L, const std::string& key);
 
 /// A table of named options, e.g. the argument of osclab.simulate{...}. The constructor rejects
 /// unknown keys, listing the valid ones (and the closest match); getters name the option in

@@ -231,3 +231,52 @@ TEST_CASE("load_urdf and to_urdf: a FIFO, deep nesting and a name XML cannot hol
                     "characters other than tab, newline and CR, U+FFFE, U+FFFF): it cannot be written as URDF");
   fs::remove_all(dir);
 }
+
+TEST_CASE("a misspelt or mistyped option in a table spread over lines is reported at its own line",
+          "[lua][errors]") {
+  namespace fs = std::filesystem;
+  const fs::path dir = fs::temp_directory_path() / ("osclab_lua_lines_" + std::to_string(::getpid()));
+  fs::create_directories(dir);
+  const std::string script = (dir / "lab.lua").string();
+  {
+    std::ofstream out(script);
+    out << "local arm = osclab.two_link_arm()\n"                                        // 1
+           "local ct = osclab.computed_torque{ kp = 100, kv = 20 }\n"                  // 2
+           "if case == 'typo' then\n"                                                  // 3
+           "  osclab.simulate{\n"                                                      // 4: the call
+           "    plant = arm, controller = ct,   -- durration = 1 in a comment\n"       // 5
+           "    label = \"durration = 2 in a string\",\n"                              // 6
+           "    durration = 1,\n"                                                      // 7: the typo
+           "  }\n"                                                                     // 8
+           "elseif case == 'nested' then\n"                                            // 9
+           "  osclab.simulate{ plant = arm, controller = ct,\n"                        // 10: the call
+           "    noise = { q_sdt = 0 } }\n"                                             // 11: the typo
+           "elseif case == 'type' then\n"                                              // 12
+           "  osclab.simulate{\n"                                                      // 13: the call
+           "    plant = arm, controller = ct,\n"                                       // 14
+           "    duration = 'long' }\n"                                                 // 15: the bad value
+           "elseif case == 'built before' then\n"                                      // 16
+           "  local opts = { plant = arm, controller = ct,\n"                          // 17
+           "                 durration = 1 }\n"                                        // 18: the typo
+           "  osclab.simulate(opts)\n"                                                 // 19: the call
+           "end\n";
+  }
+  LuaFixture lua;
+  auto run = [&](const std::string& which) {
+    lua.run("case = '" + which + "'; assert(loadfile('" + script + "'))()");
+  };
+  CHECK_THROWS_WITH(run("typo"), Contains("lab.lua:7: bad argument #1 to 'simulate' (unknown option 'durration'; "
+                                          "did you mean 'duration'?"));
+  CHECK_THROWS_WITH(run("nested"), Contains("lab.lua:11: bad argument #1 to 'simulate' (option 'noise': unknown "
+                                            "field 'q_sdt'"));
+  CHECK_THROWS_WITH(run("type"), Contains("lab.lua:15: bad argument #1 to 'simulate' (option 'duration': number "
+                                          "expected, got string)"));
+  // A table built before the call: the call's line, where the table is passed.
+  CHECK_THROWS_WITH(run("built before"), Contains("lab.lua:19: bad argument #1 to 'simulate' (unknown option "
+                                                  "'durration'"));
+  // A chunk that is not a file keeps lauxlib's line, the call's.
+  CHECK_THROWS_WITH(lua.run("arm = osclab.two_link_arm(); ct = osclab.computed_torque{ kp = 1, kv = 1 }\n"
+                            "osclab.simulate{ plant = arm, controller = ct,\n durration = 1 }"),
+                    StartsWith("snippet:2: bad argument #1 to 'simulate' (unknown option 'durration'"));
+  fs::remove_all(dir);
+}
