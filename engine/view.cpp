@@ -216,30 +216,56 @@ struct Window {
     return last;
   }
 
-  /// Faces the run: planar runs face the x-y plane from +z, centred on everything the run shows;
-  /// spatial ones look on from the front, z up. Planar cameras are logged (tests read them).
+  /// Faces the run: planar runs face the x-y plane from +z (placePlanarCamera), spatial ones
+  /// look on from the front and above, z up (placeSpatialCamera). Either is logged: tests
+  /// project the arm through it. Simbody's visualizer clips everything nearer than 1 m by
+  /// default, which hid most of an arm the size of a UR5e: the near plane is 1 cm here.
   void placeCamera(const ViewRun& run, std::ostream& log) {
-    double x0 = INFINITY, x1 = -INFINITY, y0 = INFINITY, y1 = -INFINITY;
+    Vec3 lo = Vec3::Constant(INFINITY), hi = Vec3::Constant(-INFINITY);
+    auto include = [&](const Vec3& p) { lo = lo.cwiseMin(p), hi = hi.cwiseMax(p); };
     for (const auto& frame : run.joints)
-      for (const Vec3& p : frame) x0 = std::min(x0, p(0)), x1 = std::max(x1, p(0)), y0 = std::min(y0, p(1)), y1 = std::max(y1, p(1));
-    for (const Vec3& p : run.targets) x0 = std::min(x0, p(0)), x1 = std::max(x1, p(0)), y0 = std::min(y0, p(1)), y1 = std::max(y1, p(1));
-    const double reach = std::max({x1 - x0, y1 - y0, 0.2});
-    drawing->scale = reach / 2;
-    if (run.dim == 3) {
-      viz->setSystemUpDirection(SimTK::ZAxis);
-      viz->setCameraTransform(SimTK::Transform(SimTK::Rotation(SimTK::Pi / 2, SimTK::XAxis),
-                                               SimTK::Vec3((x0 + x1) / 2, y0 - 1.5 * reach, 0.5 * reach)));
-      viz->setCameraFieldOfView(kFieldOfView);
-      viz->pointCameraAt(SimTK::Vec3((x0 + x1) / 2, (y0 + y1) / 2, 0.3 * reach), SimTK::Vec3(0, 0, 1));
-      return;
-    }
-    const double cx = (x0 + x1) / 2, cy = (y0 + y1) / 2;
-    // The window is wider than tall: the height (with 15 % margin) decides the distance.
-    const double distance = 1.15 * std::max(y1 - y0, (x1 - x0) * 0.75) / 2 / std::tan(kFieldOfView / 2) + 0.1;
-    viz->setCameraTransform(SimTK::Transform(SimTK::Vec3(cx, cy, distance)));
+      for (const Vec3& p : frame) include(p);
+    for (const Vec3& p : run.targets) include(p);
+    for (const Vec3& p : run.desired) include(p);
+    if (run.dim == 3) include(Vec3::Zero());  // the base, where the ground's axes are drawn
     viz->setCameraFieldOfView(kFieldOfView);
+    viz->setCameraClippingPlanes(0.01, 1000);
+    if (run.dim == 3) return placeSpatialCamera(lo, hi, log);
+    placePlanarCamera(lo, hi, log);
+  }
+
+  /// From +z onto the x-y plane, centred on the box [lo, hi]; the window is wider than tall, so
+  /// the height (with 15 % margin) decides the distance.
+  void placePlanarCamera(const Vec3& lo, const Vec3& hi, std::ostream& log) {
+    drawing->scale = std::max({hi(0) - lo(0), hi(1) - lo(1), 0.2}) / 2;
+    const double cx = (lo(0) + hi(0)) / 2, cy = (lo(1) + hi(1)) / 2;
+    const double distance =
+        1.15 * std::max(hi(1) - lo(1), (hi(0) - lo(0)) * 0.75) / 2 / std::tan(kFieldOfView / 2) + 0.1;
+    viz->setCameraTransform(SimTK::Transform(SimTK::Vec3(cx, cy, distance)));
     log << "camera: centre (" << cx << ", " << cy << "), distance " << distance << " m, field of view " << kFieldOfView
         << " rad\n";
+  }
+
+  /// Looks at the centre c of the box [lo, hi] from azimuth -70 degrees about z and 20 degrees
+  /// above the x-y plane (in front of an arm reaching along x, a little to its side), z up. The
+  /// distance fits the sphere around the box, radius r, in the vertical field of view with 10 %
+  /// margin: d = 1.1 r / sin(fov / 2) (the horizontal field is wider).
+  void placeSpatialCamera(const Vec3& lo, const Vec3& hi, std::ostream& log) {
+    const Vec3 c = (lo + hi) / 2;
+    const double r = std::max((hi - lo).norm() / 2, 0.1);
+    drawing->scale = std::max((hi - lo).maxCoeff(), 0.2) / 2;
+    const double azimuth = -70 * SimTK::Pi / 180, elevation = 20 * SimTK::Pi / 180;
+    const double d = 1.1 * r / std::sin(kFieldOfView / 2);
+    const Vec3 eye = c + d * Vec3(std::cos(elevation) * std::cos(azimuth), std::cos(elevation) * std::sin(azimuth),
+                                  std::sin(elevation));
+    viz->setSystemUpDirection(SimTK::ZAxis);
+    // The whole pose in one transform: the visualizer applies a camera transform at its next
+    // frame but pointCameraAt at once, from the camera's old place, so the two do not compose.
+    // The camera looks along its -z, its y up: z back towards the eye, y as near z up as can be.
+    const SimTK::Rotation R(SimTK::UnitVec3(toSimTK(eye - c)), SimTK::ZAxis, SimTK::Vec3(0, 0, 1), SimTK::YAxis);
+    viz->setCameraTransform(SimTK::Transform(R, toSimTK(eye)));
+    log << "camera: from (" << eye(0) << ", " << eye(1) << ", " << eye(2) << ") at (" << c(0) << ", " << c(1) << ", "
+        << c(2) << "), up z, field of view " << kFieldOfView << " rad\n";
   }
 
   /// Plays `run` in real time (or slowed down: frame k at its time over the speed), then holds

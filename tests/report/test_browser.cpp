@@ -18,6 +18,9 @@
 #include <sstream>
 #include <thread>
 #include <atomic>
+#include <array>
+#include <functional>
+#include <vector>
 
 #include "browser.hpp"
 
@@ -420,15 +423,24 @@ std::string ownDisplay(const fs::path& dir) {
          "read -r n < '" + fifo + "'; export DISPLAY=:$n\n";
 }
 
-/// Runs `args` (a lab or a script holding the two-link arm still at q = (0.5, 0.9)) with --view
-/// on a virtual display and checks that the arm's pixels are where the camera the log reports
-/// puts them. No delay decides the verdict: once the log says every run was shown (every frame
-/// and the camera were sent to the visualizer), the screen is captured every 0.2 s until a
-/// capture shows the held arm or 100 captures did not (a hang guard); then the view is stopped
-/// with SIGINT. With `crashFirst`, the visualizer is first killed with SIGSEGV (as its own
-/// crashes end it) and the captures wait for the reopened window. Returns the last capture.
-fs::path checkViewShowsHeldArm(const std::string& name, const std::string& args, const std::string& playing,
-                               bool crashFirst = false) {
+/// Whether one capture of the view shows what it should, given the view's log so far.
+using CaptureJudge = std::function<bool(const Image& shot, const std::string& log)>;
+
+/// What watchView saw: the script's exit status, the view's log, the last capture.
+struct ViewWatch {
+  int status = -1;
+  std::string log;
+  fs::path last;
+};
+
+/// Runs `command` (osclab's arguments, after any environment settings) with --view on a
+/// virtual display of its own. No delay decides the verdict: once the log says every run was
+/// shown (every frame and the camera were sent to the visualizer), the screen is captured every
+/// 0.2 s until `judge` accepts a capture or 100 captures were refused (a hang guard); then the
+/// view is stopped with SIGINT. With `crashFirst`, the visualizer is first killed with SIGSEGV
+/// (as its own crashes end it) and the captures wait for the reopened window.
+ViewWatch watchView(const std::string& name, const std::string& command, const CaptureJudge& judge,
+                    bool crashFirst = false) {
   const fs::path dir = kPages.parent_path() / name;
   fs::remove_all(dir);
   fs::create_directories(dir);
@@ -437,7 +449,7 @@ fs::path checkViewShowsHeldArm(const std::string& name, const std::string& args,
                                        : "grep -q 'every run was shown' '" + d + "/log'";
   const std::string script =
       ownDisplay(dir) +
-      "'" OSCLAB_EXE "' " + args + " --out '" + d + "/out' --view > '" + d + "/log' 2>&1 & pid=$!\n"
+      command + " --out '" + d + "/out' --view > '" + d + "/log' 2>&1 & pid=$!\n"
       "for i in $(seq 1 600); do grep -q 'every run was shown' '" + d + "/log' && break; sleep 0.1; done\n" +
       (crashFirst ? "pkill -SEGV -P $pid simbody-visuali\n"
                     "for i in $(seq 1 600); do " + shown + " && break; sleep 0.1; done\n"
@@ -448,47 +460,194 @@ fs::path checkViewShowsHeldArm(const std::string& name, const std::string& args,
       "done\n"
       "kill -INT $pid; wait $pid; echo $? > '" + d + "/exit'; kill $xvfb\n";
   std::ofstream(dir / "run.sh") << script;
-  int status = -1;
+  ViewWatch watch;
   std::atomic<bool> ended{false};
   std::thread view([&] {
-    status = run("timeout 300 bash '" + (dir / "run.sh").string() + "' >/dev/null 2>&1");
+    watch.status = run("timeout 300 bash '" + (dir / "run.sh").string() + "' >/dev/null 2>&1");
     ended = true;
   });
-  HeldArmShot seen;
-  fs::path last;
   for (int i = 1; i <= 100; ++i) {
     const fs::path shot = dir / ("shot-" + std::to_string(i) + ".png");
     while (!fs::exists(shot) && !ended) std::this_thread::sleep_for(std::chrono::milliseconds(20));
     if (!fs::exists(shot)) break;  // the script ended without it
-    last = shot;
-    const std::string log = readText(dir / "log");
-    const auto at = log.rfind("camera: centre (");
-    double cx = 0, cy = 0, distance = 0, fov = 0;
-    if (at == std::string::npos || std::sscanf(log.c_str() + at, "camera: centre (%lf, %lf), distance %lf m, field of view %lf rad",
-                                               &cx, &cy, &distance, &fov) != 4)
-      break;
-    seen = lookAtHeldArm(decodePng(readText(shot)), cx, cy, distance, fov);
-    if (seen.right()) break;
+    watch.last = shot;
+    if (judge(decodePng(readText(shot)), readText(dir / "log"))) break;
   }
   std::ofstream(dir / "seen") << "1";
   view.join();
-  const std::string log = readText(dir / "log");
+  watch.log = readText(dir / "log");
+  return watch;
+}
+
+/// The planar camera the view's log reports last: centre (cx, cy), distance, field of view.
+bool planarCamera(const std::string& log, double& cx, double& cy, double& distance, double& fov) {
+  const auto at = log.rfind("camera: centre (");
+  return at != std::string::npos &&
+         std::sscanf(log.c_str() + at, "camera: centre (%lf, %lf), distance %lf m, field of view %lf rad", &cx, &cy,
+                     &distance, &fov) == 4;
+}
+
+/// Runs `args` (a lab or a script holding the two-link arm still at q = (0.5, 0.9)) with --view
+/// (watchView) and checks that the arm's pixels are where the camera the log reports puts them.
+/// Returns the last capture.
+fs::path checkViewShowsHeldArm(const std::string& name, const std::string& args, const std::string& playing,
+                               bool crashFirst = false) {
+  auto look = [](const Image& shot, const std::string& log) {
+    double cx = 0, cy = 0, distance = 0, fov = 0;
+    return planarCamera(log, cx, cy, distance, fov) ? lookAtHeldArm(shot, cx, cy, distance, fov) : HeldArmShot{};
+  };
+  const ViewWatch watch = watchView(name, "'" OSCLAB_EXE "' " + args,
+                                    [&](const Image& shot, const std::string& log) { return look(shot, log).right(); },
+                                    crashFirst);
+  const std::string& log = watch.log;
   INFO(log);
-  CHECK(status == 0);
+  CHECK(watch.status == 0);
   REQUIRE(log.find(playing) != std::string::npos);
   CHECK(log.find("failed") == std::string::npos);
   // simbody-visualizer also crashes by itself now and then (engine/view.cpp): reopened, not failed.
   if (!crashFirst && log.find("reopening it") != std::string::npos) WARN("the visualizer crashed by itself and was reopened");
   if (crashFirst) CHECK(log.find("(simbody-visualizer was killed by signal 11, Segmentation fault); reopening it") != std::string::npos);
   REQUIRE(log.find("camera: centre (") != std::string::npos);
-  REQUIRE_FALSE(last.empty());
-  INFO("the last capture: " << last.string());
+  REQUIRE_FALSE(watch.last.empty());
+  INFO("the last capture: " << watch.last.string());
+  const HeldArmShot seen = look(decodePng(readText(watch.last)), log);
   REQUIRE(seen.window);
   CHECK(seen.upperArm);
   CHECK(seen.forearm);
   CHECK(seen.tip);
   CHECK(seen.background);
-  return last;
+  return watch.last;
+}
+
+/// A pinhole camera as the spatial view's log reports it ("camera: from (e) at (c), up z, field
+/// of view f rad"): a point p lands at the window's centre plus (p.r, -p.u) * k / (p.f), with
+/// f, r, u the camera's forward, right and up directions and k = (H / 2) / tan(fov / 2) for a
+/// window H pixels high (the field of view is vertical).
+struct SpatialCamera {
+  double eye[3], at[3], fov;
+  bool read(const std::string& log) {
+    const auto from = log.rfind("camera: from (");
+    return from != std::string::npos &&
+           std::sscanf(log.c_str() + from, "camera: from (%lf, %lf, %lf) at (%lf, %lf, %lf), up z, field of view %lf rad",
+                       &eye[0], &eye[1], &eye[2], &at[0], &at[1], &at[2], &fov) == 7;
+  }
+  /// Where p is seen in a window spanning pixels [x0, x1] x [y0, y1]; false behind the camera.
+  bool project(const double p[3], int x0, int x1, int y0, int y1, double& px, double& py) const {
+    double f[3], r[3], u[3], v[3];
+    for (int i = 0; i < 3; ++i) f[i] = at[i] - eye[i], v[i] = p[i] - eye[i];
+    normalise(f);
+    r[0] = f[1], r[1] = -f[0], r[2] = 0;  // f x z
+    normalise(r);
+    u[0] = r[1] * f[2] - r[2] * f[1], u[1] = r[2] * f[0] - r[0] * f[2], u[2] = r[0] * f[1] - r[1] * f[0];
+    const double depth = dot(v, f);
+    if (depth <= 0) return false;
+    const double k = (y1 - y0 + 1) / 2.0 / std::tan(fov / 2);
+    px = (x0 + x1) / 2.0 + dot(v, r) * k / depth;
+    py = (y0 + y1) / 2.0 - dot(v, u) * k / depth;
+    return true;
+  }
+  static double dot(const double a[3], const double b[3]) { return a[0] * b[0] + a[1] * b[1] + a[2] * b[2]; }
+  static void normalise(double a[3]) {
+    const double n = std::sqrt(dot(a, a));
+    for (int i = 0; i < 3; ++i) a[i] /= n;
+  }
+};
+
+/// The poses a view fixture printed: "pose NAME i x y z" lines, joint i of pose NAME.
+std::vector<std::array<double, 3>> printedPose(const std::string& log, const std::string& name) {
+  std::vector<std::array<double, 3>> joints;
+  std::istringstream lines(log);
+  for (std::string line; std::getline(lines, line);) {
+    std::istringstream in(line);
+    std::string word, pose;
+    int i = 0;
+    std::array<double, 3> p{};
+    if (in >> word >> pose >> i >> p[0] >> p[1] >> p[2] && word == "pose" && pose == name) joints.push_back(p);
+  }
+  return joints;
+}
+
+/// What a capture of a spatial arm held at its last pose shows: the window; the run's colour at
+/// the middle of every link of the `end` pose; every joint of the `start` and `end` poses well
+/// inside the window (the whole motion framed); no arm at the window's top corners.
+struct SpatialShot {
+  bool window = false, links = false, framed = false, background = false;
+  std::string missing;  // the first link or joint that was not where it should be
+  bool right() const { return window && links && framed && background; }
+};
+
+SpatialShot lookAtSpatialArm(const Image& shot, const std::string& log) {
+  SpatialShot seen;
+  SpatialCamera camera;
+  const auto start = printedPose(log, "start"), end = printedPose(log, "end");
+  if (!camera.read(log) || end.size() < 2) return seen;
+  int x0 = shot.width, x1 = -1, y0 = shot.height, y1 = -1;
+  for (int y = 0; y < shot.height; ++y)
+    for (int x = 0; x < shot.width; ++x)
+      if (near(shot.at(x, y), 255, 255, 255, 3)) x0 = std::min(x0, x), x1 = std::max(x1, x), y0 = std::min(y0, y), y1 = std::max(y1, y);
+  seen.window = x1 > x0 + 100;
+  if (!seen.window) return seen;
+  auto armColoured = [&](double px, double py) {
+    for (int dy = -3; dy <= 3; ++dy)
+      for (int dx = -3; dx <= 3; ++dx) {
+        const int x = int(std::lround(px)) + dx, y = int(std::lround(py)) + dy;
+        if (x < 0 || y < 0 || x >= shot.width || y >= shot.height) continue;
+        // The run's blue, lit or in shadow (a link seen along its axis is dark: 9, 36, 54);
+        // never the white background, the grey axes and joints, the black targets.
+        const std::uint8_t* p = shot.at(x, y);
+        if (p[2] > 40 && p[2] > p[0] + 25 && p[2] >= p[1]) return true;
+      }
+    return false;
+  };
+  seen.links = true;
+  for (std::size_t j = 1; j < end.size() && seen.links; ++j) {
+    const auto &a = end[j - 1], &b = end[j];
+    const double mid[3] = {(a[0] + b[0]) / 2, (a[1] + b[1]) / 2, (a[2] + b[2]) / 2};
+    if (std::hypot(b[0] - a[0], b[1] - a[1], b[2] - a[2]) < 0.03) continue;  // a joint on a joint
+    double px = 0, py = 0;
+    seen.links = camera.project(mid, x0, x1, y0, y1, px, py) && armColoured(px, py);
+    if (!seen.links) seen.missing = "the middle of link " + std::to_string(j) + " at pixel (" + std::to_string(px) + ", " + std::to_string(py) + ")";
+  }
+  const int margin = (y1 - y0) / 20;
+  seen.framed = true;
+  for (const auto* pose : {&start, &end})
+    for (const auto& p : *pose) {
+      double px = 0, py = 0;
+      const double q[3] = {p[0], p[1], p[2]};
+      if (!camera.project(q, x0, x1, y0, y1, px, py) || px < x0 + margin || px > x1 - margin || py < y0 + margin ||
+          py > y1 - margin) {
+        if (seen.framed) seen.missing += " a joint outside the window at pixel (" + std::to_string(px) + ", " + std::to_string(py) + ")";
+        seen.framed = false;
+      }
+    }
+  seen.background = near(shot.at(x0 + margin, y0 + margin), 255, 255, 255, 10) &&
+                    near(shot.at(x1 - margin, y0 + margin), 255, 255, 255, 10);
+  return seen;
+}
+
+/// Runs tests/report/fixtures/view_spatial.lua for `arm` ("ur5e" or "panda") and `motion`
+/// ("still": held at its ready pose; "moving": from another pose to it) with --view, and checks
+/// the capture against the poses the script printed (lookAtSpatialArm).
+void checkViewFramesSpatialArm(const std::string& arm, const std::string& motion) {
+  const std::string command = "OSCLAB_VIEW_ARM=" + arm + " OSCLAB_VIEW_MOTION=" + motion + " '" OSCLAB_EXE "' '" +
+                              std::string(OSCLAB_REPORT_FIXTURES) + "/view_spatial.lua'";
+  const ViewWatch watch = watchView("view-" + arm + "-" + motion, command, [](const Image& shot, const std::string& log) {
+    return lookAtSpatialArm(shot, log).right();
+  });
+  INFO(watch.log);
+  CHECK(watch.status == 0);
+  REQUIRE(watch.log.find("camera: from (") != std::string::npos);
+  REQUIRE_FALSE(watch.last.empty());
+  INFO("the last capture: " << watch.last.string());
+  const SpatialShot seen = lookAtSpatialArm(decodePng(readText(watch.last)), watch.log);
+  INFO(seen.missing);
+  REQUIRE(seen.window);
+  CHECK(seen.links);
+  CHECK(seen.framed);
+  CHECK(seen.background);
+  fs::create_directories(OSCLAB_SCREENSHOT_DIR);
+  fs::copy_file(watch.last, fs::path(OSCLAB_SCREENSHOT_DIR) / ("view_" + arm + "_" + motion + ".png"),
+                fs::copy_options::overwrite_existing);
 }
 
 TEST_CASE("osclab --view under Xvfb shows the arm's pixels where its pose says", "[.view]") {
@@ -507,6 +666,15 @@ TEST_CASE("osclab SCRIPT.lua --view plays a scratch script's runs", "[.view]") {
 TEST_CASE("osclab --view reopens a window whose visualizer crashed, on the same run", "[.view]") {
   checkViewShowsHeldArm("view-crash", "'" + std::string(OSCLAB_REPORT_FIXTURES) + "/view_lab.lua'", "view: playing still",
                         /*crashFirst=*/true);
+}
+
+TEST_CASE("osclab --view frames the whole UR5e and Panda, z up, still and moving", "[.view]") {
+  // Before, the spatial arms were clipped by the visualizer's near plane (1 m away by default)
+  // and the camera was fitted to the arm's x-y extent only: a window almost empty.
+  for (const char* arm : {"ur5e", "panda"})
+    for (const char* motion : {"still", "moving"}) {
+      DYNAMIC_SECTION(arm << " " << motion) { checkViewFramesSpatialArm(arm, motion); }
+    }
 }
 
 TEST_CASE("osclab --view ends with a message when its display goes away", "[.view]") {
