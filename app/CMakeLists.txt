@@ -31,7 +31,8 @@ target_compile_definitions(osclab_command_line PRIVATE OSCLAB_VERSION="${PROJECT
 add_executable(osclab_core main.cpp new_lab.cpp repl.cpp "${template_cpp}")
 set_target_properties(osclab_core PROPERTIES OUTPUT_NAME osclab-core)
 target_include_directories(osclab_core PRIVATE "${PROJECT_SOURCE_DIR}")
-target_link_libraries(osclab_core PRIVATE osclab_command_line osclab_grader osclab_warnings)
+target_link_libraries(osclab_core PRIVATE osclab_command_line osclab_grader_grading osclab_grader_practice
+                      osclab_grader_mutation osclab_warnings)
 # `osclab repl` edits lines with GNU readline when it is there (libreadline-dev), with history;
 # without it, plain lines (no editing).
 find_path(READLINE_INCLUDE_DIR readline/readline.h)

@@ -8,7 +8,7 @@
 #include <memory>
 #include <optional>
 
-#include "grader/lab.hpp"
+#include "grader/lab/lab.hpp"
 #include "lua_bindings/osclab_lua.hpp"
 
 extern "C" {

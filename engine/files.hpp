@@ -1,8 +1,8 @@
 // Reading a file that someone names on a command line or in a script (a lab script, a URDF) the
 // way the grader reads submissions: regular files only, one descriptor that never blocks, a size
 // limit. A FIFO would block open() forever, /dev/zero would fill memory, a folder reads as
-// nothing. Shared from here by the engine (engine/urdf.cpp) and the grader (grader/lab.cpp,
-// grader/untrusted.cpp); the grader adds what only untrusted submissions need (no symbolic links).
+// nothing. Shared from here by the engine (engine/urdf.cpp) and the grader (grader/lab/lab.cpp,
+// grader/sandbox/untrusted.cpp); the grader adds what only untrusted submissions need (no symbolic links).
 #pragma once
 
 #include <cstddef>

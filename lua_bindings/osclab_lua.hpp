@@ -63,7 +63,7 @@ void copyValue(lua_State* from, int idx, lua_State* to, int maxDepth = 8, int ma
 /// operation refusing its two operands (a size mismatch in `a + b`, `A * v`), or a Lua controller
 /// whose returned torques are not a vector of the plant's size notes the refused values -- and
 /// for torques the function that returned them -- in the state's registry before raising. The
-/// grader asks whose values they were by identity (grader/runner.cpp: a value the solution
+/// grader asks whose values they were by identity (grader/lab/runner.cpp: a value the solution
 /// returned is the solution's mistake), never by the error's text. pushRefusal pushes the
 /// refused value, the other refused operand and the function of the latest note (nil where
 /// there is none); clearRefusal forgets it (the lab caught the error, or a new run starts).
@@ -84,7 +84,7 @@ void pushResult(lua_State* L, LuaResult&& r);
 LuaResult* checkResult(lua_State* L, int idx);
 
 /// Called with every run osclab.simulate completes in this process, just before the Result
-/// goes back to Lua: the lab report's capture (grader/runner.cpp keeps a decimated copy). What
+/// goes back to Lua: the lab report's capture (grader/lab/runner.cpp keeps a decimated copy). What
 /// the observer throws is swallowed: watching a run never changes it. Empty: none (default).
 using SimulationObserver = std::function<void(const LuaResult&)>;
 void setSimulationObserver(SimulationObserver observer);

@@ -59,7 +59,7 @@ class OperandsRefused : public std::runtime_error {
 
 /// Work a bound function does that a sandbox's instruction count cannot see (the entries of a
 /// vector it reads, a matrix product's multiply-adds), in units of about one fast Lua
-/// instruction's time. The student's sandbox installs the meter (grader/student_state.cpp) and
+/// instruction's time. The student's sandbox installs the meter (grader/sandbox/student_state.cpp) and
 /// adds the units to the call's and the run's instruction counts, so a loop of cheap-looking
 /// calls that each do much work runs into the same budgets as Lua code. In every other state (a
 /// lab's, a test's) the meter does nothing. Never raises: the budgets are checked at the next

@@ -92,7 +92,7 @@ TEST_CASE("the autograder zip holds the set-up, run_autograder, the course and o
   REQUIRE(made.code == 0);
   REQUIRE(shell("cd '" + dir.path.string() + "' && mkdir -p ag/source && cd ag/source && unzip -q ../../autograder.zip") == 0);
   for (const char* f : {"setup.sh", "run_autograder", "course/mini_lab.lua", "course/mini_solution.lua",
-                        "osclab/CMakeLists.txt", "osclab/grader/grading.cpp", "osclab/app/main.cpp"})
+                        "osclab/CMakeLists.txt", "osclab/grader/grading/grading.cpp", "osclab/app/main.cpp"})
     CHECK(fs::exists(dir / ("ag/source/" + std::string(f))));
   CHECK(shell("test -x '" + (dir / "ag/source/run_autograder") + "' && test -x '" + (dir / "ag/source/setup.sh") + "'") == 0);
   // Installed with the project's install rules, so the front end finds its core (osclab-core) in libexec/osclab

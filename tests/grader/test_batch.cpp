@@ -5,7 +5,7 @@
 #include <nlohmann/json.hpp>
 #include <sstream>
 
-#include "grader/grading.hpp"
+#include "grader/grading/grading.hpp"
 #include "support.hpp"
 
 using namespace osclab::grader;

@@ -9,8 +9,8 @@
 #include <nlohmann/json.hpp>
 #include <sstream>
 
-#include "grader/grading.hpp"
-#include "grader/practice.hpp"
+#include "grader/grading/grading.hpp"
+#include "grader/practice/practice.hpp"
 #include "support.hpp"
 
 using namespace osclab::grader;

@@ -4,7 +4,7 @@
 
 #include <nlohmann/json.hpp>
 
-#include "grader/grading.hpp"
+#include "grader/grading/grading.hpp"
 #include "support.hpp"
 
 using namespace osclab::grader;

@@ -5,8 +5,8 @@
 #include <chrono>
 #include <regex>
 
-#include "grader/grading.hpp"
-#include "grader/student_state.hpp"
+#include "grader/grading/grading.hpp"
+#include "grader/sandbox/student_state.hpp"
 #include "support.hpp"
 
 using namespace osclab::grader;

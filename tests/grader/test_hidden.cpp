@@ -16,8 +16,8 @@
 #include <set>
 #include <sstream>
 
-#include "grader/grading.hpp"
-#include "grader/practice.hpp"
+#include "grader/grading/grading.hpp"
+#include "grader/practice/practice.hpp"
 #include "report/page.hpp"
 #include "support.hpp"
 

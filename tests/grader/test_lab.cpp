@@ -1,7 +1,7 @@
 // Loading lab scripts: the declarations, and the errors a lab author sees.
 #include <catch2/catch.hpp>
 
-#include "grader/lab.hpp"
+#include "grader/lab/lab.hpp"
 #include "support.hpp"
 
 using namespace osclab::grader;

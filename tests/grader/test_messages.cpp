@@ -7,9 +7,9 @@
 #include <regex>
 #include <sstream>
 
-#include "grader/lab.hpp"
-#include "grader/practice.hpp"
-#include "grader/runner.hpp"
+#include "grader/lab/lab.hpp"
+#include "grader/practice/practice.hpp"
+#include "grader/lab/runner.hpp"
 #include "support.hpp"
 
 extern "C" {

@@ -1,4 +1,4 @@
-// Mutation analysis (grader/mutants.hpp): each rule makes exactly the mutants it claims on a
+// Mutation analysis (grader/mutator/, grader/mutation/): each rule makes exactly the mutants it claims on a
 // small fixture (the expected texts written out by hand), the tokenizer leaves strings and
 // comments alone, and grading the mutants of fixture labs gives the scores worked out by hand:
 // a weak lab its low score, a strong one 100 %, a hang or a memory bomb killed by the sandbox.
@@ -6,8 +6,8 @@
 
 #include <algorithm>
 
-#include "grader/lab.hpp"
-#include "grader/mutants.hpp"
+#include "grader/lab/lab.hpp"
+#include "grader/mutation/mutation_analysis.hpp"
 #include "support.hpp"
 
 using namespace osclab::grader;

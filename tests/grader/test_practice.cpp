@@ -5,7 +5,7 @@
 #include <regex>
 #include <sstream>
 
-#include "grader/practice.hpp"
+#include "grader/practice/practice.hpp"
 #include "support.hpp"
 
 using namespace osclab::grader;

@@ -5,7 +5,7 @@
 #include <set>
 #include <sstream>
 
-#include "grader/grading.hpp"
+#include "grader/grading/grading.hpp"
 #include "support.hpp"
 
 using namespace osclab::grader;

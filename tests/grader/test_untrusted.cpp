@@ -1,4 +1,4 @@
-// Untrusted names and links (grader/untrusted.hpp, grader/submission.hpp): what a student
+// Untrusted names and links (grader/sandbox/untrusted.hpp, grader/grading/submission.hpp): what a student
 // controls (file and folder names, messages, printed output) reaches no report raw, gradebook
 // cells cannot become formulas, and a submission or class entry that is or holds a symbolic
 // link, a FIFO, a socket or a device is refused with a message naming it. Correct solutions
@@ -12,8 +12,8 @@
 
 #include <nlohmann/json.hpp>
 
-#include "grader/grading.hpp"
-#include "grader/untrusted.hpp"
+#include "grader/grading/grading.hpp"
+#include "grader/sandbox/untrusted.hpp"
 #include "support.hpp"
 
 namespace fs = std::filesystem;

@@ -3,7 +3,7 @@
 
 #include <cstdio>
 
-#include "grader/zip.hpp"
+#include "grader/grading/zip.hpp"
 #include "support.hpp"
 
 using namespace osclab::grader;

@@ -1,21 +1,18 @@
 # The sandbox's own tests: the worker (forked isolation), StudentState, and the attack corpus.
-# The sandbox's two sources are compiled into a library of their own (they are also part of
-# osclab_grader), so these tests do not depend on the rest of the grader; without the Lua
-# bindings (osclab_lua) they are built without vectors and matrices.
-add_library(osclab_sandbox_dev STATIC
-    "${PROJECT_SOURCE_DIR}/grader/cpu_wait.cpp"
-    "${PROJECT_SOURCE_DIR}/grader/student_state.cpp"
-    "${PROJECT_SOURCE_DIR}/grader/untrusted.cpp"
-    "${PROJECT_SOURCE_DIR}/grader/worker.cpp")
-target_include_directories(osclab_sandbox_dev PUBLIC "${PROJECT_SOURCE_DIR}")
-target_link_libraries(osclab_sandbox_dev PUBLIC PkgConfig::LUA Eigen3::Eigen PRIVATE osclab_warnings)
+# They link the sandbox room alone (osclab_grader_sandbox, grader/sandbox/), not the rest of the
+# grader. With OSCLAB_SANDBOX_MATRICES=OFF (or without the Lua bindings) the room's sources are
+# compiled a second time, without vectors and matrices, into a library of the tests' own.
 option(OSCLAB_SANDBOX_MATRICES "Build the sandbox tests with the Lua bindings' vectors and matrices" ON)
-if(TARGET osclab_lua AND OSCLAB_SANDBOX_MATRICES)
-  target_link_libraries(osclab_sandbox_dev PUBLIC osclab_lua)
+if(TARGET osclab_grader_sandbox AND OSCLAB_SANDBOX_MATRICES)
+  set(sandbox_lib osclab_grader_sandbox)
 else()
+  file(GLOB sandbox_sources CONFIGURE_DEPENDS "${PROJECT_SOURCE_DIR}/grader/sandbox/*.cpp")
+  add_library(osclab_sandbox_dev STATIC ${sandbox_sources})
+  target_include_directories(osclab_sandbox_dev PUBLIC "${PROJECT_SOURCE_DIR}")
+  target_link_libraries(osclab_sandbox_dev PUBLIC PkgConfig::LUA Eigen3::Eigen PRIVATE osclab_warnings)
   target_compile_definitions(osclab_sandbox_dev PUBLIC OSCLAB_SANDBOX_NO_MATRICES)
+  set(sandbox_lib osclab_sandbox_dev)
 endif()
-set(sandbox_lib osclab_sandbox_dev)
 
 add_executable(test_sandbox test_worker.cpp test_student_state.cpp test_attacks.cpp test_api_objects.cpp
     test_charged_work.cpp)

@@ -19,8 +19,8 @@ extern "C" {
 #include <lualib.h>
 }
 
-#include "grader/student_state.hpp"
-#include "grader/worker.hpp"
+#include "grader/sandbox/student_state.hpp"
+#include "grader/sandbox/worker.hpp"
 
 using namespace osclab::grader;
 using Clock = std::chrono::steady_clock;

@@ -17,7 +17,7 @@
 #include "engine/arm.hpp"
 #include "engine/controller.hpp"
 #include "engine/model.hpp"
-#include "grader/student_state.hpp"
+#include "grader/sandbox/student_state.hpp"
 #include "lua_bindings/osclab_lua.hpp"
 #include "sandbox_support.hpp"
 

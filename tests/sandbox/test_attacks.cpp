@@ -13,8 +13,8 @@
 #include <sstream>
 #include <unistd.h>
 
-#include "grader/student_state.hpp"
-#include "grader/worker.hpp"
+#include "grader/sandbox/student_state.hpp"
+#include "grader/sandbox/worker.hpp"
 #include "sandbox_support.hpp"
 
 #ifndef OSCLAB_SANDBOX_NO_MATRICES

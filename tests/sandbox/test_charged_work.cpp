@@ -6,8 +6,8 @@
 
 #include <string>
 
-#include "grader/student_state.hpp"
-#include "grader/worker.hpp"
+#include "grader/sandbox/student_state.hpp"
+#include "grader/sandbox/worker.hpp"
 #include "sandbox_support.hpp"
 
 using osclab::grader::runIsolated;

@@ -9,9 +9,9 @@
 #include <sys/wait.h>
 #include <unistd.h>
 
-#include "grader/cpu_wait.hpp"
-#include "grader/student_state.hpp"
-#include "grader/worker.hpp"
+#include "grader/sandbox/cpu_wait.hpp"
+#include "grader/sandbox/student_state.hpp"
+#include "grader/sandbox/worker.hpp"
 #include "sandbox_support.hpp"
 
 #ifndef OSCLAB_SANDBOX_NO_MATRICES

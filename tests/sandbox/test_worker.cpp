@@ -10,7 +10,7 @@
 #include <unistd.h>
 #include <vector>
 
-#include "grader/worker.hpp"
+#include "grader/sandbox/worker.hpp"
 
 using osclab::grader::runIsolated;
 using osclab::grader::StudentError;
