@@ -1591,7 +1591,9 @@ void guardMatrices(lua_State* L) {
 }
 #endif
 
-int setupSandbox(lua_State* L) {
+// The libraries the sandbox offers: base, string, table, math, utf8 and coroutine (no io, os,
+// package, debug).
+void openSafeLibraries(lua_State* L) {
   luaL_requiref(L, LUA_GNAME, luaopen_base, 1);
   lua_pop(L, 1);
   for (auto [name, open] : {std::pair{LUA_STRLIBNAME, luaopen_string},
@@ -1602,9 +1604,23 @@ int setupSandbox(lua_State* L) {
     luaL_requiref(L, name, open, 1);
     lua_pop(L, 1);
   }
+}
 
-  lua_pushglobaltable(L);
-  const int G = lua_gettop(L);
+// A new table with weak keys and a locked metatable, kept in the registry under `key`.
+void newWeakKeyRegistryTable(lua_State* L, const void* key) {
+  lua_newtable(L);
+  lua_createtable(L, 0, 2);
+  lua_pushliteral(L, "k");
+  lua_setfield(L, -2, "__mode");
+  lua_pushliteral(L, "locked");
+  lua_setfield(L, -2, "__metatable");
+  lua_setmetatable(L, -2);
+  lua_rawsetp(L, LUA_REGISTRYINDEX, key);
+}
+
+// The base library's functions the sandbox removes, replaces or wraps, with the registry tables
+// the replacements keep their state in.
+void sandboxBaseLibrary(lua_State* L, int G) {
   for (const char* name : {"dofile", "loadfile", "collectgarbage", "warn"}) removeField(L, G, name);
   lua_pushcfunction(L, sandboxPrint);
   lua_setfield(L, G, "print");
@@ -1618,31 +1634,20 @@ int setupSandbox(lua_State* L) {
   lua_setfield(L, G, "next");
   lua_newtable(L);  // next's ordered keys of the table last traversed
   lua_rawsetp(L, LUA_REGISTRYINDEX, &kNextKey);
-  lua_newtable(L);  // tostring's numbers for objects: weak keys, plain numbers as values
-  lua_createtable(L, 0, 2);
-  lua_pushliteral(L, "k");
-  lua_setfield(L, -2, "__mode");
-  lua_pushliteral(L, "locked");
-  lua_setfield(L, -2, "__metatable");
-  lua_setmetatable(L, -2);
-  lua_rawsetp(L, LUA_REGISTRYINDEX, &kObjectIdsKey);
+  newWeakKeyRegistryTable(L, &kObjectIdsKey);  // tostring's numbers for objects: plain numbers as values
   lua_pushcfunction(L, sandboxSetmetatable);
   lua_setfield(L, G, "setmetatable");
   // The copies of students' metatables (see sandboxSetmetatable): weak keys, so a metatable no
   // longer used is collected with its copy (each copy refers only to its own key and to what
   // that key refers to, so the ephemeron table converges in one extra pass).
-  lua_newtable(L);
-  lua_createtable(L, 0, 2);
-  lua_pushliteral(L, "k");
-  lua_setfield(L, -2, "__mode");
-  lua_pushliteral(L, "locked");
-  lua_setfield(L, -2, "__metatable");
-  lua_setmetatable(L, -2);
-  lua_rawsetp(L, LUA_REGISTRYINDEX, &kCopiesKey);
+  newWeakKeyRegistryTable(L, &kCopiesKey);
   wrapField(L, G, "pcall", callOriginalThenRethrow);
   wrapField(L, G, "tonumber", sandboxScanning);
   wrapField(L, G, "xpcall", sandboxXpcall);
+}
 
+// string: no dump; rep, format and the pattern functions bounded; its metatable locked.
+void sandboxStringLibrary(lua_State* L, int G) {
   lua_getfield(L, G, LUA_STRLIBNAME);
   removeField(L, -1, "dump");
   wrapField(L, -1, "rep", sandboxRep);
@@ -1657,7 +1662,11 @@ int setupSandbox(lua_State* L) {
   lua_pushliteral(L, "");
   lockMetatable(L, "the string metatable is locked in the sandbox");
   lua_pop(L, 1);
+}
 
+// table, math, utf8 and coroutine: bounded work per call, a fixed random seed, errors that
+// stay uncatchable.
+void sandboxOtherLibraries(lua_State* L, int G) {
   lua_getfield(L, G, LUA_TABLIBNAME);
   wrapField(L, -1, "insert", sandboxTable, kInsert);
   wrapField(L, -1, "remove", sandboxTable, kRemove);
@@ -1681,7 +1690,15 @@ int setupSandbox(lua_State* L) {
   wrapField(L, -1, "resume", callOriginalThenRethrow);
   wrapField(L, -1, "close", callOriginalThenRethrow);
   lua_pop(L, 1);
+}
 
+int setupSandbox(lua_State* L) {
+  openSafeLibraries(L);
+  lua_pushglobaltable(L);
+  const int G = lua_gettop(L);
+  sandboxBaseLibrary(L, G);
+  sandboxStringLibrary(L, G);
+  sandboxOtherLibraries(L, G);
 #ifndef OSCLAB_SANDBOX_NO_MATRICES
   lua::openMatrices(L);
   guardMatrices(L);

@@ -2,6 +2,7 @@
 #include "grader/sandbox/worker.hpp"
 
 #include "grader/sandbox/cpu_wait.hpp"
+#include "grader/sandbox/seccomp.hpp"
 
 #include <cerrno>
 #include <chrono>
@@ -18,11 +19,6 @@
 #include <sys/types.h>
 #include <sys/wait.h>
 #include <unistd.h>
-
-#include <linux/audit.h>
-#include <linux/filter.h>
-#include <linux/seccomp.h>
-#include <sched.h>
 
 // AddressSanitizer reserves terabytes of virtual address space for its shadow memory at start-up
 // and maps more as the program runs, so under it an address-space limit (RLIMIT_AS) makes every
@@ -101,110 +97,8 @@ void setLimit(int resource, rlim_t soft, rlim_t hard) {
   ::setrlimit(resource, &r);  // best effort: a limit we cannot lower is still bounded by the timer
 }
 
-#if defined(__x86_64__)
-constexpr std::uint32_t kAuditArch = AUDIT_ARCH_X86_64;
-#elif defined(__aarch64__)
-constexpr std::uint32_t kAuditArch = AUDIT_ARCH_AARCH64;
-#else
-constexpr std::uint32_t kAuditArch = 0;  // no filter on other architectures (docs/sandbox.md)
-#endif
-
-// Seccomp filter: refuse creating processes and any file-system modification with EPERM; let
-// threads (clone with CLONE_THREAD) and read-only opens through. io_uring is refused because
-// its operations bypass seccomp.
-bool installSeccompFilter() {
-  if (kAuditArch == 0) return false;
-  constexpr std::uint32_t kDeny = SECCOMP_RET_ERRNO | (EPERM & SECCOMP_RET_DATA);
-  constexpr std::uint32_t kNoSys = SECCOMP_RET_ERRNO | (ENOSYS & SECCOMP_RET_DATA);
-  constexpr std::uint32_t kWriteFlags = O_WRONLY | O_RDWR | O_CREAT | O_TRUNC | O_APPEND;
-  const int denied[] = {
-#ifdef __NR_fork
-      __NR_fork,
-#endif
-#ifdef __NR_vfork
-      __NR_vfork,
-#endif
-      __NR_execve, __NR_execveat, __NR_ptrace, __NR_process_vm_writev,
-#ifdef __NR_creat
-      __NR_creat,
-#endif
-#ifdef __NR_unlink
-      __NR_unlink,
-#endif
-#ifdef __NR_rename
-      __NR_rename,
-#endif
-#ifdef __NR_mkdir
-      __NR_mkdir,
-#endif
-#ifdef __NR_rmdir
-      __NR_rmdir,
-#endif
-#ifdef __NR_link
-      __NR_link,
-#endif
-#ifdef __NR_symlink
-      __NR_symlink,
-#endif
-#ifdef __NR_chmod
-      __NR_chmod,
-#endif
-#ifdef __NR_chown
-      __NR_chown,
-#endif
-#ifdef __NR_mknod
-      __NR_mknod,
-#endif
-      __NR_unlinkat, __NR_renameat, __NR_renameat2, __NR_mkdirat, __NR_linkat, __NR_symlinkat,
-      __NR_mknodat, __NR_truncate, __NR_fchmodat, __NR_fchownat, __NR_mount, __NR_umount2,
-      __NR_socket, __NR_io_uring_setup, __NR_io_uring_enter, __NR_io_uring_register};
-  constexpr std::size_t nDenied = sizeof(denied) / sizeof(denied[0]);
-
-  std::vector<sock_filter> prog;
-  auto stmt = [&](std::uint16_t code, std::uint32_t k) { prog.push_back(BPF_STMT(code, k)); };
-  auto jump = [&](std::uint16_t code, std::uint32_t k, std::uint8_t jt, std::uint8_t jf) {
-    prog.push_back(BPF_JUMP(code, k, jt, jf));
-  };
-  stmt(BPF_LD | BPF_W | BPF_ABS, offsetof(seccomp_data, arch));
-  jump(BPF_JMP | BPF_JEQ | BPF_K, kAuditArch, 1, 0);
-  stmt(BPF_RET | BPF_K, SECCOMP_RET_KILL_PROCESS);
-  stmt(BPF_LD | BPF_W | BPF_ABS, offsetof(seccomp_data, nr));
-  for (std::size_t i = 0; i < nDenied; ++i) {
-    jump(BPF_JMP | BPF_JEQ | BPF_K, static_cast<std::uint32_t>(denied[i]), 0, 1);
-    stmt(BPF_RET | BPF_K, kDeny);
-  }
-  // clone3's flags live in memory seccomp cannot read: ENOSYS makes glibc fall back to clone.
-  jump(BPF_JMP | BPF_JEQ | BPF_K, __NR_clone3, 0, 1);
-  stmt(BPF_RET | BPF_K, kNoSys);
-  jump(BPF_JMP | BPF_JEQ | BPF_K, __NR_openat2, 0, 1);
-  stmt(BPF_RET | BPF_K, kNoSys);
-  // clone: threads only (first argument = flags on x86_64 and aarch64).
-  jump(BPF_JMP | BPF_JEQ | BPF_K, __NR_clone, 0, 4);
-  stmt(BPF_LD | BPF_W | BPF_ABS, offsetof(seccomp_data, args[0]));
-  jump(BPF_JMP | BPF_JSET | BPF_K, CLONE_THREAD, 0, 1);
-  stmt(BPF_RET | BPF_K, SECCOMP_RET_ALLOW);
-  stmt(BPF_RET | BPF_K, kDeny);
-  // openat(dirfd, path, flags): read-only only.
-  jump(BPF_JMP | BPF_JEQ | BPF_K, __NR_openat, 0, 4);
-  stmt(BPF_LD | BPF_W | BPF_ABS, offsetof(seccomp_data, args[2]));
-  jump(BPF_JMP | BPF_JSET | BPF_K, kWriteFlags, 0, 1);
-  stmt(BPF_RET | BPF_K, kDeny);
-  stmt(BPF_RET | BPF_K, SECCOMP_RET_ALLOW);
-#ifdef __NR_open
-  jump(BPF_JMP | BPF_JEQ | BPF_K, __NR_open, 0, 4);
-  stmt(BPF_LD | BPF_W | BPF_ABS, offsetof(seccomp_data, args[1]));
-  jump(BPF_JMP | BPF_JSET | BPF_K, kWriteFlags, 0, 1);
-  stmt(BPF_RET | BPF_K, kDeny);
-  stmt(BPF_RET | BPF_K, SECCOMP_RET_ALLOW);
-#endif
-  stmt(BPF_RET | BPF_K, SECCOMP_RET_ALLOW);
-
-  sock_fprog fprog{static_cast<unsigned short>(prog.size()), prog.data()};
-  return ::prctl(PR_SET_SECCOMP, SECCOMP_MODE_FILTER, &fprog) == 0;
-}
-
 // Everything between fork and job() in the child. Runs in a copy of a possibly multithreaded
-// process, so it only makes system calls (plus the filter vector's one allocation; glibc's
+// process, so it only makes system calls (plus the seccomp filter's vector, seccomp.cpp; glibc's
 // malloc is fork-safe).
 void prepareChild(int writeFd, const WorkerLimits& limits, std::size_t inheritedAddressSpace) {
   ::setpgid(0, 0);
@@ -289,10 +183,6 @@ std::string signalName(int sig) {
   return "signal " + std::to_string(sig) + (d ? std::string(" (") + d + ")" : std::string());
 }
 
-}  // namespace
-
-
-namespace {
 using Clock = std::chrono::steady_clock;
 
 // The kill timer `deadline` (`wallSeconds` after `start`) has passed: moves it by the time the
@@ -307,131 +197,150 @@ bool killTimerMovedByWaiting(pid_t pid, Clock::time_point start, double wallSeco
   deadline = moved;
   return true;
 }
-}  // namespace
 
-WorkerOutcome runIsolated(const std::function<std::string()>& job, const WorkerLimits& limits) {
-  using Clock = std::chrono::steady_clock;
+/// A forked child as the parent watches it: its pid, its result pipe's read end and its kill timer.
+struct Child {
+  pid_t pid = -1;
+  int resultFd = -1;
+  Clock::time_point start, deadline;
+  double wallSeconds = 0;
+
+  /// Whether the kill timer has run out, once the child's waits for a processor are added to it.
+  bool killTimerRanOut() {
+    return millisecondsLeft() <= 0 && !killTimerMovedByWaiting(pid, start, wallSeconds, deadline);
+  }
+  /// A poll timeout up to the kill timer (rounded up, so the wait ends past it).
+  int pollTimeout() const { return static_cast<int>(std::min<long long>(millisecondsLeft() + 1, 1 << 30)); }
+
+ private:
+  long long millisecondsLeft() const {
+    return std::chrono::duration_cast<std::chrono::milliseconds>(deadline - Clock::now()).count();
+  }
+};
+
+/// Forks the child that runs `job` (it never returns here) and starts its kill timer.
+Child startChild(const std::function<std::string()>& job, const WorkerLimits& limits) {
   int fds[2];
   if (::pipe2(fds, O_CLOEXEC) != 0)
     throw std::runtime_error(std::string("runIsolated: pipe failed: ") + std::strerror(errno));
   const std::size_t inherited =
       kAddressSpaceLimit && limits.addressSpaceHeadroomBytes > 0 ? currentAddressSpace() : 0;
 
-  const auto start = Clock::now();
-  pid_t pid = ::fork();
-  if (pid < 0) {
+  Child child;
+  child.start = Clock::now();
+  child.pid = ::fork();
+  if (child.pid < 0) {
     int err = errno;
     ::close(fds[0]);
     ::close(fds[1]);
     throw std::runtime_error(std::string("runIsolated: fork failed: ") + std::strerror(err));
   }
-  if (pid == 0) {
+  if (child.pid == 0) {
     ::close(fds[0]);
     prepareChild(fds[1], limits, inherited);
     runChild(job, limits);
   }
   ::close(fds[1]);
-  ::setpgid(pid, pid);  // also done by the child; whichever runs first wins the race
+  ::setpgid(child.pid, child.pid);  // also done by the child; whichever runs first wins the race
+  child.resultFd = fds[0];
+  child.wallSeconds = limits.wallSeconds;
+  child.deadline =
+      child.start + std::chrono::duration_cast<Clock::duration>(std::chrono::duration<double>(limits.wallSeconds));
+  return child;
+}
 
-  WorkerOutcome out;
-  auto deadline = start + std::chrono::duration_cast<Clock::duration>(std::chrono::duration<double>(limits.wallSeconds));
-  // Past the deadline, the kill timer is first moved by the child's waits for a processor.
-  const auto pastKillTimer = [&] { return !killTimerMovedByWaiting(pid, start, limits.wallSeconds, deadline); };
-  std::string buffer;
-  bool timedOut = false, tooLarge = false;
-  const std::size_t maxBytes = limits.maxOutputBytes + kHeaderBytes;
+/// How the parent stopped reading the child's result.
+enum class Ending { Exited, TimedOut, TooLarge };
+
+/// Reads the result frame until the child closes its end (normally by exiting), the kill timer
+/// runs out, or more than `maxBytes` arrive.
+Ending readResult(Child& child, std::size_t maxBytes, std::string& buffer) {
   char chunk[65536];
   for (;;) {
-    auto left = std::chrono::duration_cast<std::chrono::milliseconds>(deadline - Clock::now());
-    if (left.count() <= 0 && pastKillTimer()) {
-      timedOut = true;
-      break;
-    }
-    left = std::chrono::duration_cast<std::chrono::milliseconds>(deadline - Clock::now());
-    pollfd p{fds[0], POLLIN, 0};
-    int r = ::poll(&p, 1, static_cast<int>(std::min<long long>(left.count() + 1, 1 << 30)));
+    if (child.killTimerRanOut()) return Ending::TimedOut;
+    pollfd p{child.resultFd, POLLIN, 0};
+    int r = ::poll(&p, 1, child.pollTimeout());
     if (r < 0 && errno == EINTR) continue;
     if (r == 0) continue;  // loop re-checks the deadline
-    ssize_t n = ::read(fds[0], chunk, sizeof chunk);
+    ssize_t n = ::read(child.resultFd, chunk, sizeof chunk);
     if (n < 0 && (errno == EINTR || errno == EAGAIN)) continue;
-    if (n <= 0) break;  // EOF: the child closed its end (normally by exiting)
+    if (n <= 0) return Ending::Exited;  // EOF: the child closed its end
     buffer.append(chunk, static_cast<std::size_t>(n));
-    if (buffer.size() > maxBytes) {
-      tooLarge = true;
+    if (buffer.size() > maxBytes) return Ending::TooLarge;
+  }
+}
+
+/// Waits (up to the kill timer) for the child to exit, leaving it unreaped; false if it did not.
+bool waitForExit(Child& child) {
+#ifdef SYS_pidfd_open
+  const int pidfd = static_cast<int>(::syscall(SYS_pidfd_open, child.pid, 0));  // readable on exit
+#else
+  const int pidfd = -1;
+#endif
+  bool exited = true;
+  for (;;) {
+    siginfo_t info{};
+    int r = ::waitid(P_PID, static_cast<id_t>(child.pid), &info, WEXITED | WNOHANG | WNOWAIT);
+    if (r == 0 && info.si_pid == child.pid) break;
+    if (r < 0 && errno != EINTR) break;
+    if (child.killTimerRanOut()) {
+      exited = false;
       break;
     }
-  }
-  ::close(fds[0]);
-
-  // Wait (up to the deadline) for the child to finish; kill its whole process group before
-  // reaping, while the unreaped child still holds the group id so it cannot be reused.
-  if (!timedOut && !tooLarge) {
-#ifdef SYS_pidfd_open
-    const int pidfd = static_cast<int>(::syscall(SYS_pidfd_open, pid, 0));  // readable on exit
-#else
-    const int pidfd = -1;
-#endif
-    for (;;) {
-      siginfo_t info{};
-      int r = ::waitid(P_PID, static_cast<id_t>(pid), &info, WEXITED | WNOHANG | WNOWAIT);
-      if (r == 0 && info.si_pid == pid) break;
-      if (r < 0 && errno != EINTR) break;
-      auto left = std::chrono::duration_cast<std::chrono::milliseconds>(deadline - Clock::now());
-      if (left.count() <= 0 && pastKillTimer()) {
-        timedOut = true;
-        break;
-      }
-      left = std::chrono::duration_cast<std::chrono::milliseconds>(deadline - Clock::now());
-      if (pidfd >= 0) {
-        pollfd p{pidfd, POLLIN, 0};
-        ::poll(&p, 1, static_cast<int>(std::min<long long>(left.count() + 1, 1 << 30)));
-      } else {
-        ::usleep(500);
-      }
+    if (pidfd >= 0) {
+      pollfd p{pidfd, POLLIN, 0};
+      ::poll(&p, 1, child.pollTimeout());
+    } else {
+      ::usleep(500);
     }
-    if (pidfd >= 0) ::close(pidfd);
   }
-  ::kill(-pid, SIGKILL);
-  ::kill(pid, SIGKILL);
+  if (pidfd >= 0) ::close(pidfd);
+  return exited;
+}
+
+/// What the kernel says of the finished child.
+struct Reaped {
   int status = 0;
   rusage usage{};
-  while (::wait4(pid, &status, 0, &usage) < 0 && errno == EINTR) {
+  double cpuSeconds() const {
+    return usage.ru_utime.tv_sec + usage.ru_utime.tv_usec * 1e-6 + usage.ru_stime.tv_sec + usage.ru_stime.tv_usec * 1e-6;
   }
-  out.seconds = secondsSince(start);
-  out.peakMemoryBytes = static_cast<std::size_t>(usage.ru_maxrss) * 1024;
-  const double cpu = usage.ru_utime.tv_sec + usage.ru_utime.tv_usec * 1e-6 +
-                     usage.ru_stime.tv_sec + usage.ru_stime.tv_usec * 1e-6;
+};
 
+/// Kills the child's whole process group before reaping it, while the unreaped child still holds
+/// the group id so it cannot be reused, then reaps it.
+Reaped killAndReap(pid_t pid) {
+  ::kill(-pid, SIGKILL);
+  ::kill(pid, SIGKILL);
+  Reaped reaped;
+  while (::wait4(pid, &reaped.status, 0, &reaped.usage) < 0 && errno == EINTR) {
+  }
+  return reaped;
+}
+
+std::string seconds3(double s) {
   char buf[64];
-  if (tooLarge) {
-    out.status = WorkerOutcome::Status::OutputTooLarge;
-    out.message = "the result exceeded " + std::to_string(limits.maxOutputBytes) + " bytes";
-    return out;
-  }
-  if (timedOut) {
-    out.status = WorkerOutcome::Status::TimedOut;
-    std::snprintf(buf, sizeof buf, "%.3g", limits.wallSeconds);
-    out.message = std::string("killed after the wall-clock limit of ") + buf + " s";
-    return out;
-  }
-  if (WIFSIGNALED(status)) {
-    int sig = WTERMSIG(status);
-    if (sig == SIGXCPU || (sig == SIGKILL && limits.cpuSeconds > 0 && cpu >= limits.cpuSeconds)) {
-      out.status = WorkerOutcome::Status::TimedOut;
-      out.cpuLimit = true;
-      std::snprintf(buf, sizeof buf, "%.3g", limits.cpuSeconds);
-      out.message = std::string("killed after the CPU-time limit of ") + buf + " s";
-      return out;
-    }
-    // Our SIGKILL after a normal EOF only lands on an already-exited child, so a SIGKILL here
-    // came from elsewhere (e.g. the kernel's OOM killer).
-    out.status = WorkerOutcome::Status::Crashed;
-    out.signal = sig;
-    out.message = "the worker crashed: " + signalName(sig);
-    return out;
-  }
+  std::snprintf(buf, sizeof buf, "%.3g", s);
+  return buf;
+}
 
-  // A clean exit: parse the frame.
+/// The child was killed by `sig`: its CPU-time limit, or a crash.
+void judgeSignal(int sig, double cpu, const WorkerLimits& limits, WorkerOutcome& out) {
+  if (sig == SIGXCPU || (sig == SIGKILL && limits.cpuSeconds > 0 && cpu >= limits.cpuSeconds)) {
+    out.status = WorkerOutcome::Status::TimedOut;
+    out.cpuLimit = true;
+    out.message = "killed after the CPU-time limit of " + seconds3(limits.cpuSeconds) + " s";
+    return;
+  }
+  // Our SIGKILL after a normal EOF only lands on an already-exited child, so a SIGKILL here
+  // came from elsewhere (e.g. the kernel's OOM killer).
+  out.status = WorkerOutcome::Status::Crashed;
+  out.signal = sig;
+  out.message = "the worker crashed: " + signalName(sig);
+}
+
+/// A clean exit: the result frame, complete or not.
+void judgeFrame(const std::string& buffer, int status, const WorkerLimits& limits, WorkerOutcome& out) {
   const bool framed = buffer.size() >= kHeaderBytes && std::memcmp(buffer.data(), kMagic, 4) == 0;
   std::uint64_t n = 0;
   if (framed)
@@ -439,10 +348,9 @@ WorkerOutcome runIsolated(const std::function<std::string()>& job, const WorkerL
       n |= static_cast<std::uint64_t>(static_cast<unsigned char>(buffer[6 + i])) << (8 * i);
   if (!framed || buffer.size() - kHeaderBytes != n) {
     out.status = WorkerOutcome::Status::Crashed;
-    out.message = "the worker exited (status " +
-                   std::to_string(WIFEXITED(status) ? WEXITSTATUS(status) : -1) +
-                   ") without a complete result";
-    return out;
+    out.message = "the worker exited (status " + std::to_string(WIFEXITED(status) ? WEXITSTATUS(status) : -1) +
+                  ") without a complete result";
+    return;
   }
   std::string body = buffer.substr(kHeaderBytes);
   switch (buffer[4]) {
@@ -458,14 +366,45 @@ WorkerOutcome runIsolated(const std::function<std::string()>& job, const WorkerL
       break;
     case kTagTooLarge:
       out.status = WorkerOutcome::Status::OutputTooLarge;
-      out.message = "the result (" + body + " bytes) exceeded " +
-                    std::to_string(limits.maxOutputBytes) + " bytes";
+      out.message = "the result (" + body + " bytes) exceeded " + std::to_string(limits.maxOutputBytes) + " bytes";
       break;
     default:
       out.status = WorkerOutcome::Status::Failed;
       out.message = std::move(body);
       break;
   }
+}
+
+/// The outcome from how reading ended and how the child ended.
+void judge(Ending ending, const std::string& buffer, const Reaped& reaped, const WorkerLimits& limits,
+           WorkerOutcome& out) {
+  if (ending == Ending::TooLarge) {
+    out.status = WorkerOutcome::Status::OutputTooLarge;
+    out.message = "the result exceeded " + std::to_string(limits.maxOutputBytes) + " bytes";
+  } else if (ending == Ending::TimedOut) {
+    out.status = WorkerOutcome::Status::TimedOut;
+    out.message = "killed after the wall-clock limit of " + seconds3(limits.wallSeconds) + " s";
+  } else if (WIFSIGNALED(reaped.status)) {
+    judgeSignal(WTERMSIG(reaped.status), reaped.cpuSeconds(), limits, out);
+  } else {
+    judgeFrame(buffer, reaped.status, limits, out);
+  }
+}
+
+}  // namespace
+
+WorkerOutcome runIsolated(const std::function<std::string()>& job, const WorkerLimits& limits) {
+  Child child = startChild(job, limits);
+  std::string buffer;
+  Ending ending = readResult(child, limits.maxOutputBytes + kHeaderBytes, buffer);
+  ::close(child.resultFd);
+  if (ending == Ending::Exited && !waitForExit(child)) ending = Ending::TimedOut;
+  const Reaped reaped = killAndReap(child.pid);
+
+  WorkerOutcome out;
+  out.seconds = secondsSince(child.start);
+  out.peakMemoryBytes = static_cast<std::size_t>(reaped.usage.ru_maxrss) * 1024;
+  judge(ending, buffer, reaped, limits, out);
   return out;
 }
 
