@@ -99,19 +99,18 @@ std::string points(double x) {
   return buf;
 }
 
-}  // namespace
-
-MutationReport analyseMutants(const Lab& lab, const MutationOptions& options) {
-  MutationReport r;
-  r.labId = lab.id;
-  r.title = lab.title;
+/// The solution to mutate (the lab's reference unless options name one) and its text; fills
+/// the report's solution, reference and jobs.
+std::string readSolution(const Lab& lab, const MutationOptions& options, MutationReport& r) {
   const std::string path = options.solution.empty() ? lab.solution : options.solution;
   if (path.empty()) throw MutationSetupError(displayPath(lab.path()) + ": the lab declares no reference solution; give one with --solution");
   r.solution = displayPath(path);
   r.reference = samePath(path) == samePath(lab.solution);
   r.jobs = std::max(1, options.jobs);
-  const std::string source = readText(path);
+  return readText(path);
+}
 
+MutantSet makeMutants(const Lab& lab, const std::string& source, MutationReport& r) {
   MutantSet set;
   try {
     set = generateMutants(source);
@@ -120,8 +119,13 @@ MutationReport analyseMutants(const Lab& lab, const MutationOptions& options) {
   }
   r.stillborn = set.stillborn;
   if (r.reference) checkDeclarations(lab, set.mutants, r.solution);
+  return set;
+}
 
-  // The solution itself is submission 0: mutants of a solution that loses points say nothing.
+/// The solution (submission 0: mutants of a solution that loses points say nothing) and every
+/// mutant graded as a class; the grading time goes into the report.
+std::vector<BatchRow> gradeAll(const Lab& lab, const std::string& source, const MutantSet& set,
+                               const MutationOptions& options, MutationReport& r) {
   MutantFolder folder;
   auto write = [&](std::size_t k, const std::string& text) {
     std::ofstream out(fs::path(folder.path) / fileName(k), std::ios::binary);
@@ -135,11 +139,15 @@ MutationReport analyseMutants(const Lab& lab, const MutationOptions& options) {
   b.jobs = r.jobs;
   b.progress = options.progress;
   const auto start = std::chrono::steady_clock::now();
-  const std::vector<BatchRow> rows = gradeBatch(lab, folder.path, b);
+  std::vector<BatchRow> rows = gradeBatch(lab, folder.path, b);
   r.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
   if (rows.size() != set.mutants.size() + 1) throw std::runtime_error("the batch graded " + std::to_string(rows.size()) +
                                                                       " files of " + std::to_string(set.mutants.size() + 1));
-  const BatchRow& original = rows[0];
+  return rows;
+}
+
+/// The solution itself must have been graded, with full marks.
+void requireFullMarks(const BatchRow& original, const Lab& lab, const MutationReport& r) {
   if (original.status == "interrupted") throw std::runtime_error("interrupted");
   if (original.status == "grader_error")
     throw std::runtime_error("the solution " + r.solution + " could not be graded: " + original.reason);
@@ -148,51 +156,79 @@ MutationReport analyseMutants(const Lab& lab, const MutationOptions& options) {
                              points(original.report.maxScore) + " points (" + original.status +
                              "): mutation analysis needs a solution that passes every check (osclab grade " +
                              displayPath(lab.path()) + " " + r.solution + " says why)");
+}
 
+/// A killed mutant: the checks that lost points, whether any was visible, and each check's count.
+void noteKillers(const BatchRow& row, MutantResult& m, std::vector<CheckKills>& checks) {
+  std::vector<std::size_t> killers;
+  for (std::size_t i = 0; i < row.report.checks.size(); ++i) {
+    const CheckReport& c = row.report.checks[i];
+    if (c.score < c.maxScore - 1e-9) m.killedBy.push_back(c.name), killers.push_back(i);
+  }
+  m.hiddenOnly = std::none_of(killers.begin(), killers.end(),
+                              [&](std::size_t i) { return row.report.checks[i].visibility == "visible"; });
+  for (std::size_t i : killers)
+    if (i < checks.size()) {
+      ++checks[i].kills;
+      if (killers.size() == 1) ++checks[i].onlyKiller;
+    }
+}
+
+/// Mutant number k (from 1) as its grade classifies it: error, equivalent (declared by the lab,
+/// for the reference only), survived (full marks) or killed.
+MutantResult classify(const Mutant& mutant, std::size_t k, const BatchRow& row, const Lab& lab, MutationReport& r) {
+  MutantResult m;
+  m.mutant = mutant;
+  m.number = static_cast<int>(k);
+  m.gradeStatus = row.status;
+  m.score = row.report.score;
+  m.maxScore = row.report.maxScore;
+  const EquivalentMutant* equivalent = nullptr;
+  if (r.reference)
+    for (const EquivalentMutant& e : lab.equivalentMutants)
+      if (declares(e, m.mutant)) equivalent = &e;
+  if (row.status == "grader_error" || row.status == "interrupted" || row.status == "not_graded") {
+    m.status = "error";
+    m.reason = row.reason;
+  } else if (equivalent) {
+    m.status = "equivalent";
+    m.reason = equivalent->reason;
+  } else if (row.report.fullMarks()) {
+    m.status = "survived";
+  } else {
+    m.status = "killed";
+    noteKillers(row, m, r.checks);
+  }
+  return m;
+}
+
+/// Counts m in its function's score (functions in the order of their first mutant) and the total.
+void tally(const MutantResult& m, std::map<std::string, std::size_t>& functionIndex, MutationReport& r) {
+  const std::string fn = m.mutant.function.empty() ? "(top level)" : m.mutant.function;
+  if (!functionIndex.count(fn)) {
+    functionIndex[fn] = r.functions.size();
+    r.functions.push_back(FunctionScore{fn});
+  }
+  addTo(r.functions[functionIndex[fn]], m.status);
+  addTo(r.total, m.status);
+}
+
+}  // namespace
+
+MutationReport analyseMutants(const Lab& lab, const MutationOptions& options) {
+  MutationReport r;
+  r.labId = lab.id;
+  r.title = lab.title;
+  const std::string source = readSolution(lab, options, r);
+  const MutantSet set = makeMutants(lab, source, r);
+  const std::vector<BatchRow> rows = gradeAll(lab, source, set, options, r);
+  requireFullMarks(rows[0], lab, r);
+
+  for (const CheckReport& c : rows[0].report.checks) r.checks.push_back(CheckKills{c.name, c.visibility});
   std::map<std::string, std::size_t> functionIndex;
-  for (const CheckReport& c : original.report.checks) r.checks.push_back(CheckKills{c.name, c.visibility});
   for (std::size_t k = 0; k < set.mutants.size(); ++k) {
-    const BatchRow& row = rows[k + 1];
-    MutantResult m;
-    m.mutant = set.mutants[k];
-    m.number = static_cast<int>(k + 1);
-    m.gradeStatus = row.status;
-    m.score = row.report.score;
-    m.maxScore = row.report.maxScore;
-    const EquivalentMutant* equivalent = nullptr;
-    if (r.reference)
-      for (const EquivalentMutant& e : lab.equivalentMutants)
-        if (declares(e, m.mutant)) equivalent = &e;
-    if (row.status == "grader_error" || row.status == "interrupted" || row.status == "not_graded") {
-      m.status = "error";
-      m.reason = row.reason;
-    } else if (equivalent) {
-      m.status = "equivalent";
-      m.reason = equivalent->reason;
-    } else if (row.report.fullMarks()) {
-      m.status = "survived";
-    } else {
-      m.status = "killed";
-      std::vector<std::size_t> killers;
-      for (std::size_t i = 0; i < row.report.checks.size(); ++i) {
-        const CheckReport& c = row.report.checks[i];
-        if (c.score < c.maxScore - 1e-9) m.killedBy.push_back(c.name), killers.push_back(i);
-      }
-      m.hiddenOnly = std::none_of(killers.begin(), killers.end(),
-                                  [&](std::size_t i) { return row.report.checks[i].visibility == "visible"; });
-      for (std::size_t i : killers)
-        if (i < r.checks.size()) {
-          ++r.checks[i].kills;
-          if (killers.size() == 1) ++r.checks[i].onlyKiller;
-        }
-    }
-    const std::string fn = m.mutant.function.empty() ? "(top level)" : m.mutant.function;
-    if (!functionIndex.count(fn)) {
-      functionIndex[fn] = r.functions.size();
-      r.functions.push_back(FunctionScore{fn});
-    }
-    addTo(r.functions[functionIndex[fn]], m.status);
-    addTo(r.total, m.status);
+    MutantResult m = classify(set.mutants[k], k + 1, rows[k + 1], lab, r);
+    tally(m, functionIndex, r);
     r.results.push_back(std::move(m));
   }
   return r;
