@@ -1,7 +1,8 @@
 // The sandbox for student code: one lua_State per solution (per graded check), never the lab's.
 // Only numbers, vectors and matrices (and plain tables of them) cross between the lab's state and
-// this one (lua::copyValue). Implemented in grader/sandbox/student_state.cpp; the lab runner uses it for
-// both practice runs (`osclab LAB.lua --solution FILE`) and grading, so they behave the same.
+// this one (lua::copyValue). Implemented in grader/sandbox/student_state.cpp and the files it
+// lists (one per concern, over sandbox_core.hpp); the lab runner uses it for both practice runs
+// (`osclab LAB.lua --solution FILE`) and grading, so they behave the same.
 #pragma once
 
 #include <chrono>
