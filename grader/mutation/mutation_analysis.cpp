@@ -234,19 +234,18 @@ MutationReport analyseMutants(const Lab& lab, const MutationOptions& options) {
   return r;
 }
 
-std::string mutationTextReport(const MutationReport& r) {
-  std::ostringstream os;
-  os << "Mutation analysis: " << r.title << "\n"
-     << "solution: " << r.solution << ": " << r.results.size() << " mutants";
-  if (r.stillborn) os << " (" << r.stillborn << " more did not compile and are not counted)";
-  os << ", each graded as osclab grade does, hidden checks included\n\n";
-  auto line = [&](const MutantResult& m, const char* label) {
-    os << "  " << label << "  #" << m.number << "  " << m.mutant.rule << "  " << r.solution << ":" << m.mutant.line << "  "
-       << m.mutant.function << "\n      " << m.mutant.diff() << "\n";
-  };
+namespace {
+
+/// One mutant's two lines: label, number, rule, where, function; then its diff.
+void writeMutantLine(std::ostringstream& os, const MutationReport& r, const MutantResult& m, const char* label) {
+  os << "  " << label << "  #" << m.number << "  " << m.mutant.rule << "  " << r.solution << ":" << m.mutant.line << "  "
+     << m.mutant.function << "\n      " << m.mutant.diff() << "\n";
+}
+
+void writeKilled(std::ostringstream& os, const MutationReport& r) {
   for (const MutantResult& m : r.results) {
     if (m.status != "killed") continue;
-    line(m, "killed  ");
+    writeMutantLine(os, r, m, "killed  ");
     os << "      by " << m.killedBy.size() << " check" << (m.killedBy.size() == 1 ? "" : "s");
     if (m.gradeStatus != "graded") os << " (" << m.gradeStatus << ")";
     if (m.hiddenOnly) os << " (hidden only: a practice run shows full marks)";
@@ -255,29 +254,23 @@ std::string mutationTextReport(const MutationReport& r) {
     if (m.killedBy.size() > 3) os << ", +" << m.killedBy.size() - 3 << " more";
     os << "\n";
   }
+}
+
+/// The mutants of one status under a title (nothing when there are none), with their reasons
+/// when `withReason`.
+void writeStatusList(std::ostringstream& os, const MutationReport& r, const std::string& status, const char* title,
+                     const char* label, bool withReason) {
   bool any = false;
   for (const MutantResult& m : r.results)
-    if (m.status == "equivalent") {
-      if (!any) os << "\nequivalent (declared in the lab; not counted):\n";
+    if (m.status == status) {
+      if (!any) os << title;
       any = true;
-      line(m, "equivalent");
-      os << "      " << m.reason << "\n";
+      writeMutantLine(os, r, m, label);
+      if (withReason) os << "      " << m.reason << "\n";
     }
-  any = false;
-  for (const MutantResult& m : r.results)
-    if (m.status == "error") {
-      if (!any) os << "\nnot graded (the lab or the grader failed; not counted):\n";
-      any = true;
-      line(m, "error   ");
-      os << "      " << m.reason << "\n";
-    }
-  any = false;
-  for (const MutantResult& m : r.results)
-    if (m.status == "survived") {
-      if (!any) os << "\nSURVIVED (full marks: a hole in the checks, or an equivalent mutant to declare):\n";
-      any = true;
-      line(m, "SURVIVED");
-    }
+}
+
+void writeCheckKills(std::ostringstream& os, const MutationReport& r) {
   os << "\nmutants killed per check (alone: killed by no other check):\n";
   std::size_t checkWidth = 8;
   for (const CheckKills& c : r.checks) checkWidth = std::max(checkWidth, c.name.size());
@@ -285,6 +278,9 @@ std::string mutationTextReport(const MutationReport& r) {
     os << "  " << c.name << std::string(checkWidth - c.name.size(), ' ') << "  " << c.visibility
        << std::string(c.visibility.size() < 8 ? 8 - c.visibility.size() : 0, ' ') << "  " << c.kills << " (alone "
        << c.onlyKiller << ")" << (c.kills == 0 ? "  kills nothing" : "") << "\n";
+}
+
+void writeScores(std::ostringstream& os, const MutationReport& r) {
   os << "\nmutation score per function (killed / killed + survived):\n";
   std::size_t width = 8;
   for (const FunctionScore& f : r.functions) width = std::max(width, f.function.size());
@@ -300,6 +296,23 @@ std::string mutationTextReport(const MutationReport& r) {
   if (r.total.equivalent) os << ", " << r.total.equivalent << " equivalent not counted";
   if (r.total.errors) os << ", " << r.total.errors << " not graded";
   os << ")\n";
+}
+
+}  // namespace
+
+std::string mutationTextReport(const MutationReport& r) {
+  std::ostringstream os;
+  os << "Mutation analysis: " << r.title << "\n"
+     << "solution: " << r.solution << ": " << r.results.size() << " mutants";
+  if (r.stillborn) os << " (" << r.stillborn << " more did not compile and are not counted)";
+  os << ", each graded as osclab grade does, hidden checks included\n\n";
+  writeKilled(os, r);
+  writeStatusList(os, r, "equivalent", "\nequivalent (declared in the lab; not counted):\n", "equivalent", true);
+  writeStatusList(os, r, "error", "\nnot graded (the lab or the grader failed; not counted):\n", "error   ", true);
+  writeStatusList(os, r, "survived", "\nSURVIVED (full marks: a hole in the checks, or an equivalent mutant to declare):\n",
+                  "SURVIVED", false);
+  writeCheckKills(os, r);
+  writeScores(os, r);
   if (!r.reference) os << "(equivalent mutants declared in the lab are for its reference solution and were not applied)\n";
   return os.str();
 }
