@@ -216,7 +216,7 @@ TEST_CASE("the bundle's setup.sh installs on Ubuntu 22.04, 24.04 and Debian 12, 
   REQUIRE(made.code == 0);
   REQUIRE(shell("mkdir -p '" + (dir / "ag") + "' && cd '" + (dir / "ag") + "' && unzip -q ../autograder.zip") == 0);
   const std::string install = "would run: apt-get install -y -qq --no-install-recommends build-essential cmake pkg-config "
-                              "libsimbody-dev libeigen3-dev liblua5.4-dev libcli11-dev nlohmann-json3-dev liburdfdom-dev gnuplot-nox";
+                              "libsimbody-dev libeigen3-dev liblua5.4-dev libcli11-dev nlohmann-json3-dev liburdfdom-dev libtinyxml-dev gnuplot-nox";
 
   SECTION("Ubuntu 22.04 without universe: a sources line of its own on the image's mirror") {
     auto s = dryRunSetup(dir,
