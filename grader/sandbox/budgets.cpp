@@ -203,14 +203,19 @@ void charge(lua_State* L, double units) {
 void noteWaitBaseline(Impl* I, Clock::time_point now) {
   const double sinceStart = std::chrono::duration<double>(now - I->callStart).count();
   const double ran = static_cast<double>(I->callTicks) * kCpuTickNs * 1e-9;
-  I->waitAtCallStart = secondsWaitingForCpu() - std::max(0.0, sinceStart - ran);
+  // The estimate can fall below zero in a young thread whose first hook comes after its
+  // deadline (CPU ticks round down; time blocked counts as neither running nor waiting): zero
+  // then, which can only stretch the guard by the thread's earlier waits, never shorten it.
+  // (A negative value once meant "not noted" and ended a merely slow call as "overloaded".)
+  I->waitAtCallStart = std::max(0.0, secondsWaitingForCpu() - std::max(0.0, sinceStart - ran));
+  I->waitNoted = true;
 }
 
 // The hang guard's deadline has passed: moves it by the time the thread has spent waiting for
 // a processor since the call began (cpu_wait.hpp: guardStretchSeconds),
 // and says whether that put the deadline ahead again. Read only when a deadline passes.
 bool guardMovedByWaiting(Impl* I) {
-  if (I->waitAtCallStart < 0) return false;
+  if (!I->waitNoted) return false;
   const double stretch = guardStretchSeconds(secondsWaitingForCpu() - I->waitAtCallStart, I->limits.callWallSeconds);
   const auto moved = I->callStart + std::chrono::duration_cast<Clock::duration>(
                                         std::chrono::duration<double>(I->limits.callWallSeconds + stretch));
@@ -226,7 +231,7 @@ void countHook(lua_State* L, lua_Debug*) {
   I->instructions += interval;
   checkBudgets(L, I);
   const auto now = wallNow();
-  if (I->waitAtCallStart < 0 && now - I->callStart > kWaitBaselineAfter) noteWaitBaseline(I, now);
+  if (!I->waitNoted && now - I->callStart > kWaitBaselineAfter) noteWaitBaseline(I, now);
   if (now > I->deadline && !guardMovedByWaiting(I)) {
     // The CPU-time limit has not stopped the call (the CPU timer counts every 10 ms of it), and
     // the thread was neither running nor waiting for a processor for callWallSeconds: the

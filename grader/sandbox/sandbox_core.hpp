@@ -114,8 +114,9 @@ struct Sandbox {
   bool hasCpuTimer = false;
   Clock::time_point callStart{}, deadline{};  // deadline: the hang guard
   // The thread's wait for a processor when the call began, estimated once it has run
-  // kWaitBaselineAfter (-1: not yet; see noteWaitBaseline).
-  double waitAtCallStart = -1;
+  // kWaitBaselineAfter (see noteWaitBaseline); waitNoted says whether it has been.
+  double waitAtCallStart = 0;
+  bool waitNoted = false;
   Clock::time_point lastHook{};
   int slowIntervals = 0;     // consecutive hook intervals slower than kSlowInterval
   double cpuAtSlowHook = -1; // the thread's CPU clock at the hook that ended the last slow interval

@@ -123,7 +123,8 @@ void beginCall(Impl* I, const std::string* function) {
   I->callTicks = 0;
   I->cpuOver = 0;
   I->callStart = I->lastHook = wallNow();
-  I->waitAtCallStart = -1;
+  I->waitAtCallStart = 0;
+  I->waitNoted = false;
   I->deadline = I->callStart + std::chrono::duration_cast<Clock::duration>(
                                    std::chrono::duration<double>(I->limits.callWallSeconds));
   // Back to one hook per kHookInterval instructions if a slow call switched it to every
