@@ -16,3 +16,12 @@ target_compile_definitions(test_app PRIVATE
   OSCLAB_SOURCE_TREE="${PROJECT_SOURCE_DIR}")
 add_dependencies(test_app osclab)
 catch_discover_tests(test_app)
+
+# The grader's outputs byte for byte (results.json, JUnit, gradebooks, text reports, practice runs)
+# against tests/app/golden/: the fixtures of the code before issue 23's restructuring (see the
+# driver's header for what is compared and the normalisation; tools/update-golden-outputs.sh
+# regenerates them, only for an output meant to change).
+add_test(NAME grade.golden_outputs
+         COMMAND "${CMAKE_COMMAND}" "-DOSCLAB=$<TARGET_FILE:osclab>" "-DSOURCE=${PROJECT_SOURCE_DIR}"
+                 "-DWORK=${CMAKE_CURRENT_BINARY_DIR}/golden_work" -P "${CMAKE_CURRENT_SOURCE_DIR}/golden_outputs.cmake")
+set_tests_properties(grade.golden_outputs PROPERTIES TIMEOUT 600 LABELS "golden")

@@ -6,6 +6,8 @@
 #                        (zero by default: it leaves everything unimplemented)
 #   lab.<id>.wrong.<w>   every tests/labs/wrong/<id>/<w>.lua gets exactly the score (and fails
 #                        exactly the checks) its header declares
+# and the three grading tests (reference, starter, wrong) also hold the submission's row of
+# scores.tsv: its score, status and every check's points as before issue 23's restructuring.
 # The driver is lab_test.cmake (cmake -P, no Python); the header convention is in README.md.
 if(NOT TARGET osclab)
   message(STATUS "tests/labs: no 'osclab' target yet (app/ missing); lab tests skipped")
@@ -33,16 +35,16 @@ foreach(lab ${lab_scripts})
   set(starter "${PROJECT_SOURCE_DIR}/starters/${id}.lua")
 
   add_lab_test("lab.${id}.runs" run "${lab}")
-  add_lab_test("lab.${id}.reference" grade "${lab}" "-DSOLUTION=${solution}" "-DEXPECT_DEFAULT=full")
+  add_lab_test("lab.${id}.reference" grade "${lab}" "-DSOLUTION=${solution}" "-DEXPECT_DEFAULT=full" "-DROW=reference")
   add_lab_test("lab.${id}.starter_runs" practice "${lab}" "-DSOLUTION=${starter}")
-  add_lab_test("lab.${id}.starter" grade "${lab}" "-DSOLUTION=${starter}" "-DEXPECT_DEFAULT=0")
+  add_lab_test("lab.${id}.starter" grade "${lab}" "-DSOLUTION=${starter}" "-DEXPECT_DEFAULT=0" "-DROW=starter")
 
   foreach(wrong ${wrong_solutions})
     get_filename_component(dir "${wrong}" DIRECTORY)
     get_filename_component(dir "${dir}" NAME)
     if(dir STREQUAL id)
       get_filename_component(w "${wrong}" NAME_WE)
-      add_lab_test("lab.${id}.wrong.${w}" grade "${lab}" "-DSOLUTION=${wrong}" "-DEXPECT_DEFAULT=required")
+      add_lab_test("lab.${id}.wrong.${w}" grade "${lab}" "-DSOLUTION=${wrong}" "-DEXPECT_DEFAULT=required" "-DROW=wrong/${w}")
     endif()
   endforeach()
 endforeach()

@@ -1,0 +1,79 @@
+<?xml version="1.0" encoding="UTF-8"?>
+<testsuites name="osclab" tests="7" failures="7" errors="0" time="T">
+  <testsuite name="mini_lab" tests="7" failures="7" errors="0" time="T">
+    <properties>
+      <property name="title" value="Mini lab: the grader&apos;s test fixture"/>
+      <property name="submission" value="<work>/mini_class/class/syntax_error.lua"/>
+      <property name="score" value="0"/>
+      <property name="max_score" value="10"/>
+    </properties>
+    <testcase name="adds" classname="mini_lab.arith" time="T">
+      <properties>
+        <property name="number" value="1.1"/>
+        <property name="points" value="0"/>
+        <property name="max_points" value="2"/>
+        <property name="visibility" value="visible"/>
+      </properties>
+      <failure message="Test Failed: add(a, b) should return a + b" type="check">Test Failed: add(a, b) should return a + b
+syntax_error.lua:4: unexpected symbol near &apos;end&apos;</failure>
+    </testcase>
+    <testcase name="adds twice" classname="mini_lab.arith" time="T">
+      <properties>
+        <property name="number" value="1.2"/>
+        <property name="points" value="0"/>
+        <property name="max_points" value="1"/>
+        <property name="visibility" value="visible"/>
+      </properties>
+      <failure message="Test Failed: add(s, s) should be 2 s" type="check">Test Failed: add(s, s) should be 2 s
+syntax_error.lua:4: unexpected symbol near &apos;end&apos;</failure>
+    </testcase>
+    <testcase name="adds other numbers" classname="mini_lab.arith" time="T">
+      <properties>
+        <property name="number" value="1.3"/>
+        <property name="points" value="0"/>
+        <property name="max_points" value="1"/>
+        <property name="visibility" value="hidden"/>
+      </properties>
+      <failure message="Test Failed (a hidden check: what it expected and what it saw are for your instructor)" type="check">Test Failed (a hidden check: what it expected and what it saw are for your instructor)</failure>
+    </testcase>
+    <testcase name="scales like the reference" classname="mini_lab.vector" time="T">
+      <properties>
+        <property name="number" value="2.1"/>
+        <property name="points" value="0"/>
+        <property name="max_points" value="2"/>
+        <property name="visibility" value="visible"/>
+      </properties>
+      <failure message="Test Failed: scale(v, k) should return k v" type="check">Test Failed: scale(v, k) should return k v
+syntax_error.lua:4: unexpected symbol near &apos;end&apos;</failure>
+    </testcase>
+    <testcase name="scales by another factor" classname="mini_lab.vector" time="T">
+      <properties>
+        <property name="number" value="2.2"/>
+        <property name="points" value="0"/>
+        <property name="max_points" value="1"/>
+        <property name="visibility" value="after_due_date"/>
+      </properties>
+      <failure message="Test Failed (a hidden check: what it expected and what it saw are for your instructor)" type="check">Test Failed (a hidden check: what it expected and what it saw are for your instructor)</failure>
+    </testcase>
+    <testcase name="settles" classname="mini_lab.control" time="T">
+      <properties>
+        <property name="number" value="3.1"/>
+        <property name="points" value="0"/>
+        <property name="max_points" value="2"/>
+        <property name="visibility" value="visible"/>
+      </properties>
+      <failure message="Test Failed: the spring should settle at the set point" type="check">Test Failed: the spring should settle at the set point
+syntax_error.lua:4: unexpected symbol near &apos;end&apos;</failure>
+    </testcase>
+    <testcase name="settles fast (partial credit)" classname="mini_lab.control" time="T">
+      <properties>
+        <property name="number" value="3.2"/>
+        <property name="points" value="0"/>
+        <property name="max_points" value="1"/>
+        <property name="visibility" value="visible"/>
+      </properties>
+      <failure message="Test Failed: the 2% settling time should be under 1 s" type="check">Test Failed: the 2% settling time should be under 1 s
+syntax_error.lua:4: unexpected symbol near &apos;end&apos;</failure>
+    </testcase>
+  </testsuite>
+</testsuites>
