@@ -839,20 +839,12 @@ void checkReferenceDefinesFunctions(const Lab& lab, const Reader& r) {
 
 }  // namespace
 
-std::unique_ptr<Lab> Lab::load(const std::string& path, const std::vector<std::string>& labArguments,
-                               const std::string& outputDirectory) {
-  std::unique_ptr<Lab> lab(new Lab());
-  lab->path_ = path;
-  const std::string display = displayPath(path);
-  const std::string script = readLabScript(path, display);
-  lab->dir_ = fs::path(path).parent_path().string();
-  if (lab->dir_.empty()) lab->dir_ = ".";
+namespace {
 
-  lua_State* L = luaL_newstate();
-  if (!L) throw LabError("cannot create a Lua state (out of memory)");
-  lab->L_ = L;
+// The lab's fresh Lua state given its libraries: the standard ones, osclab, the lab helpers. An
+// error outside any protected call says what it was and leaves with the script-error code.
+void openLabState(lua_State* L) {
   lua_atpanic(L, [](lua_State* P) -> int {
-    // An error outside any protected call: say what it was and leave with the script-error code.
     const char* msg = lua_type(P, -1) == LUA_TSTRING ? lua_tostring(P, -1) : "(no message)";
     std::fprintf(stderr, "osclab: unprotected Lua error: %s\n", msg);
     std::fflush(stderr);
@@ -862,8 +854,10 @@ std::unique_ptr<Lab> Lab::load(const std::string& path, const std::vector<std::s
   lua::openOsclab(L);
   lua_pop(L, 1);
   openLabHelpers(L);
+}
 
-  // osclab.args: positional words and key=value pairs (numbers when they parse as one).
+// osclab.args: positional words and key=value pairs (numbers when they parse as one).
+void setLabArguments(lua_State* L, const std::vector<std::string>& labArguments) {
   lua_getglobal(L, "osclab");
   lua_newtable(L);
   lua_Integer pos = 0;
@@ -881,8 +875,13 @@ std::unique_ptr<Lab> Lab::load(const std::string& path, const std::vector<std::s
   }
   lua_setfield(L, -2, "args");
   lua_pop(L, 1);
-  lua::setOutputDirectory(L, outputDirectory.empty() ? "out/" + fs::path(path).stem().string() : outputDirectory);
+}
 
+// Runs the script (text only, with the lab arguments as `...`), leaving what it returned on top
+// of the stack; which must be an osclab.lab{...} declaration.
+void runLabScript(const Reader& r, const std::string& path, const std::string& script,
+                  const std::vector<std::string>& labArguments) {
+  lua_State* L = r.L;
   std::string error;
   const std::string chunkname = "@" + path;  // as luaL_loadfile names it
   if (luaL_loadbufferx(L, script.data(), script.size(), chunkname.c_str(), "t") != LUA_OK) {
@@ -893,7 +892,6 @@ std::unique_ptr<Lab> Lab::load(const std::string& path, const std::vector<std::s
   for (const std::string& a : labArguments) lua_pushstring(L, a.c_str());
   if (!protectedCall(L, static_cast<int>(labArguments.size()), 1, error)) throw LabError(error);
 
-  Reader r{L, display};
   const int t = lua_gettop(L);
   lua_getfield(L, LUA_REGISTRYINDEX, "osclab.lab_declarations");
   lua_pushvalue(L, t);
@@ -901,163 +899,225 @@ std::unique_ptr<Lab> Lab::load(const std::string& path, const std::vector<std::s
   const bool isDeclaration = lua_toboolean(L, -1);
   lua_pop(L, 2);
   if (!isDeclaration && lua_isnil(L, t))
-    throw ScratchScript(display + ": the script must end with `return osclab.lab{ ... }`, it returned nothing");
+    throw ScratchScript(r.file + ": the script must end with `return osclab.lab{ ... }`, it returned nothing");
   if (!isDeclaration)
-    throw LabError(display + ": the script must end with `return osclab.lab{ ... }`, it returned " +
+    throw LabError(r.file + ": the script must end with `return osclab.lab{ ... }`, it returned " +
                    (lua_isnil(L, t) ? std::string("nothing") : "a " + r.typeOf(t)));
+}
 
+// osclab.lab's own fields: id, title, visibility, and the files it names (relative to the lab's
+// folder `dir`).
+void readLabFields(const Reader& r, int t, const std::string& dir, Lab& lab) {
   r.allowKeys(t, "osclab.lab", {"id", "title", "handout", "starter", "solution", "functions",
                                  "experiments", "checks", "limits", "summary", "equivalent_mutants", "visibility"});
-  lab->id = r.string(t, "id", "osclab.lab", true);
-  if (!std::regex_match(lab->id, std::regex("[A-Za-z0-9_-]+")))
-    r.fail("osclab.lab.id", "expected letters, digits, '_' and '-' only, got \"" + lab->id + "\"");
-  lab->title = r.string(t, "title", "osclab.lab", true);
-  lab->resultsVisibility = parseVisibility(r, r.string(t, "visibility", "osclab.lab", false, "visible"), "osclab.lab");
+  lab.id = r.string(t, "id", "osclab.lab", true);
+  if (!std::regex_match(lab.id, std::regex("[A-Za-z0-9_-]+")))
+    r.fail("osclab.lab.id", "expected letters, digits, '_' and '-' only, got \"" + lab.id + "\"");
+  lab.title = r.string(t, "title", "osclab.lab", true);
+  lab.resultsVisibility = parseVisibility(r, r.string(t, "visibility", "osclab.lab", false, "visible"), "osclab.lab");
   auto resolve = [&](const char* key) {
     std::string p = r.string(t, key, "osclab.lab", false);
     if (p.empty()) return p;
     fs::path fp(p);
-    return (fp.is_absolute() ? fp : fs::path(lab->dir_) / fp).lexically_normal().string();
+    return (fp.is_absolute() ? fp : fs::path(dir) / fp).lexically_normal().string();
   };
-  lab->handout = resolve("handout");
-  lab->starter = resolve("starter");
-  lab->solution = resolve("solution");
+  lab.handout = resolve("handout");
+  lab.starter = resolve("starter");
+  lab.solution = resolve("solution");
+}
 
-  r.list(t, "functions", "osclab.lab.", true, [&](int i) {
-    const std::string where = "functions[" + std::to_string(i) + "]";
-    r.allowKeys(-1, where, {"name", "receives", "returns", "result", "points"});
-    StudentFunction f;
-    f.name = r.string(-1, "name", where, true);
-    f.receives = r.string(-1, "receives", where, false);
-    f.returns = r.string(-1, "returns", where, false);
-    f.result = r.string(-1, "result", where, false);
-    static const std::set<std::string> kinds{"number", "vector", "matrix", "table", "boolean", "string"};
-    if (!f.result.empty() && !kinds.count(f.result))
-      r.fail(where + ".result", "expected \"number\", \"vector\", \"matrix\", \"table\", \"boolean\" or \"string\", got \"" +
-                                    f.result + "\"");
-    f.points = r.number(-1, "points", where, false, -1);
-    if (!std::regex_match(f.name, std::regex("[A-Za-z_][A-Za-z0-9_]*")))
-      r.fail(where + ".name", "expected a Lua name, got \"" + f.name + "\"");
-    for (const auto& g : lab->functions)
-      if (g.name == f.name) r.fail(where + ".name", "'" + f.name + "' is declared twice");
-    lab->functions.push_back(f);
-  });
+// functions[i], on top of the stack.
+StudentFunction readFunction(const Reader& r, const Lab& lab, int i) {
+  const std::string where = "functions[" + std::to_string(i) + "]";
+  r.allowKeys(-1, where, {"name", "receives", "returns", "result", "points"});
+  StudentFunction f;
+  f.name = r.string(-1, "name", where, true);
+  f.receives = r.string(-1, "receives", where, false);
+  f.returns = r.string(-1, "returns", where, false);
+  f.result = r.string(-1, "result", where, false);
+  static const std::set<std::string> kinds{"number", "vector", "matrix", "table", "boolean", "string"};
+  if (!f.result.empty() && !kinds.count(f.result))
+    r.fail(where + ".result", "expected \"number\", \"vector\", \"matrix\", \"table\", \"boolean\" or \"string\", got \"" +
+                                  f.result + "\"");
+  f.points = r.number(-1, "points", where, false, -1);
+  if (!std::regex_match(f.name, std::regex("[A-Za-z_][A-Za-z0-9_]*")))
+    r.fail(where + ".name", "expected a Lua name, got \"" + f.name + "\"");
+  for (const auto& g : lab.functions)
+    if (g.name == f.name) r.fail(where + ".name", "'" + f.name + "' is declared twice");
+  return f;
+}
 
-  r.list(t, "experiments", "osclab.lab.", true, [&](int i) {
-    const std::string where = "experiments[" + std::to_string(i) + "]";
-    r.allowKeys(-1, where, {"name", "run", "params", "controller", "task", "uses", "seconds"});
-    Experiment e;
-    e.name = r.string(-1, "name", where, true);
-    if (!std::regex_match(e.name, std::regex("[A-Za-z0-9_]+")))
-      r.fail(where + ".name", "expected letters, digits and '_' only (it names files), got \"" + e.name + "\"");
-    if (lab->experimentIndex(e.name) >= 0) r.fail(where + ".name", "'" + e.name + "' is declared twice");
-    e.controller = r.string(-1, "controller", where, false);
-    e.task = r.string(-1, "task", where, false);
-    e.seconds = r.number(-1, "seconds", where, false, 0);
-    if (e.seconds < 0) r.fail(where + ".seconds", "expected a number > 0");
-    e.params = r.params(-1, where);
-    if (r.field(-1, "uses") == LUA_TTABLE) {
-      for (lua_Integer k = 1; k <= static_cast<lua_Integer>(lua_rawlen(L, -1)); ++k) {
-        lua_rawgeti(L, -1, k);
-        std::string name = lua_type(L, -1) == LUA_TSTRING ? lua_tostring(L, -1) : "";
-        lua_pop(L, 1);
-        bool known = std::any_of(lab->functions.begin(), lab->functions.end(),
-                                 [&](const StudentFunction& f) { return f.name == name; });
-        if (!known) {
-          std::vector<std::string> names;
-          for (const auto& f : lab->functions) names.push_back(f.name);
-          lua_pop(L, 1);
-          r.fail(where + ".uses[" + std::to_string(k) + "]",
-                 "expected one of the declared functions (" + joinList(names) + "), got '" + name + "'");
-        }
-        e.uses.push_back(name);
-      }
-    } else if (!lua_isnil(L, -1)) {
+// An experiment's `uses` (the table on top of the stack, or nil): names of declared functions.
+std::vector<std::string> readUses(const Reader& r, const Lab& lab, const std::string& where) {
+  lua_State* L = r.L;
+  std::vector<std::string> uses;
+  if (r.field(-1, "uses") == LUA_TTABLE) {
+    for (lua_Integer k = 1; k <= static_cast<lua_Integer>(lua_rawlen(L, -1)); ++k) {
+      lua_rawgeti(L, -1, k);
+      std::string name = lua_type(L, -1) == LUA_TSTRING ? lua_tostring(L, -1) : "";
       lua_pop(L, 1);
-      r.fail(where + ".uses", "expected a list of function names");
-    }
-    lua_pop(L, 1);
-    e.runRef = r.function(-1, "run", where);
-    lab->experiments.push_back(e);
-  });
-  if (lab->experiments.empty()) r.fail("osclab.lab.experiments", "expected at least one experiment");
-
-  r.list(t, "checks", "osclab.lab.", false, [&](int i) {
-    const std::string where = "checks[" + std::to_string(i) + "]";
-    r.allowKeys(-1, where, {"name", "experiment", "points", "visibility", "params", "tolerance",
-                            "message", "check"});
-    Check c;
-    c.name = r.string(-1, "name", where, true);
-    for (const auto& o : lab->checks)
-      if (o.name == c.name) r.fail(where + ".name", "'" + c.name + "' is declared twice");
-    c.experiment = r.string(-1, "experiment", where, true);
-    c.experimentIndex = lab->experimentIndex(c.experiment);
-    if (c.experimentIndex < 0) {
-      std::vector<std::string> names;
-      for (const auto& e : lab->experiments) names.push_back(e.name);
-      r.fail(where + ".experiment", "expected one of " + joinList(names) + ", got '" + c.experiment + "'");
-    }
-    c.points = r.number(-1, "points", where, true, 0);
-    if (c.points < 0) r.fail(where + ".points", "expected a number >= 0, got " + std::to_string(c.points));
-    c.visibility = parseVisibility(r, r.string(-1, "visibility", where, false, "visible"), where);
-    c.tolerance = r.number(-1, "tolerance", where, false, 0, &c.hasTolerance);
-    c.message = r.string(-1, "message", where, false);
-    c.params = r.params(-1, where);
-    const Json& known = lab->experiments[static_cast<std::size_t>(c.experimentIndex)].params;
-    for (auto it = c.params.begin(); it != c.params.end(); ++it)
-      if (!known.contains(it.key())) {
+      bool known = std::any_of(lab.functions.begin(), lab.functions.end(),
+                               [&](const StudentFunction& f) { return f.name == name; });
+      if (!known) {
         std::vector<std::string> names;
-        for (auto k = known.begin(); k != known.end(); ++k) names.push_back(k.key());
-        r.fail(where + ".params." + it.key(), "not a param of experiment '" + c.experiment +
-                                                  "' (its params: " + (names.empty() ? "none" : joinList(names)) + ")");
+        for (const auto& f : lab.functions) names.push_back(f.name);
+        lua_pop(L, 1);
+        r.fail(where + ".uses[" + std::to_string(k) + "]",
+               "expected one of the declared functions (" + joinList(names) + "), got '" + name + "'");
       }
-    std::vector<std::string> parameters;
-    bool vararg = false;
-    c.checkRef = r.function(-1, "check", where, &parameters, &vararg);
-    c.usesReference = checkUsesReference(parameters, vararg);
-    lua_pushvalue(L, -1);
-    c.tableRef = luaL_ref(L, LUA_REGISTRYINDEX);
-    lab->checks.push_back(c);
-  });
-
-  if (r.field(t, "limits") == LUA_TTABLE) {
-    r.allowKeys(-1, "limits", {"seconds", "call_seconds", "memory_mb"});
-    lab->limits.seconds = r.number(-1, "seconds", "limits", false, lab->limits.seconds);
-    lab->limits.callSeconds = r.number(-1, "call_seconds", "limits", false, lab->limits.callSeconds);
-    lab->limits.memoryMb = r.number(-1, "memory_mb", "limits", false, lab->limits.memoryMb);
-    if (lab->limits.seconds <= 0 || lab->limits.callSeconds <= 0 || lab->limits.memoryMb <= 0)
-      r.fail("limits", "expected numbers > 0");
+      uses.push_back(name);
+    }
   } else if (!lua_isnil(L, -1)) {
-    r.fail("osclab.lab.limits", "expected a table, got a " + r.typeOf(-1));
+    lua_pop(L, 1);
+    r.fail(where + ".uses", "expected a list of function names");
   }
   lua_pop(L, 1);
+  return uses;
+}
 
-  r.list(t, "equivalent_mutants", "osclab.lab.", false, [&](int i) {
-    EquivalentMutant e;
-    e.where = "equivalent_mutants[" + std::to_string(i) + "]";
-    r.allowKeys(-1, e.where, {"rule", "line", "mutant", "reason"});
-    e.rule = r.string(-1, "rule", e.where, true);
-    const auto& rules = mutationRules();
-    if (std::find(rules.begin(), rules.end(), e.rule) == rules.end())
-      r.fail(e.where + ".rule", "expected one of " + joinList(rules) + ", got '" + e.rule + "'");
-    const double line = r.number(-1, "line", e.where, true, 0);
-    if (line < 1 || line != std::floor(line))
-      r.fail(e.where + ".line", "expected a line number of the reference solution (a whole number >= 1), got " +
-                                    std::to_string(line));
-    e.line = static_cast<int>(line);
-    e.mutant = r.string(-1, "mutant", e.where, false);
-    e.reason = r.string(-1, "reason", e.where, true);
-    if (e.reason.find_first_not_of(" \t\n") == std::string::npos)
-      r.fail(e.where + ".reason", "expected why the mutant computes the same as the solution, got an empty string");
-    lab->equivalentMutants.push_back(e);
-  });
+// experiments[i], on top of the stack.
+Experiment readExperiment(const Reader& r, const Lab& lab, int i) {
+  const std::string where = "experiments[" + std::to_string(i) + "]";
+  r.allowKeys(-1, where, {"name", "run", "params", "controller", "task", "uses", "seconds"});
+  Experiment e;
+  e.name = r.string(-1, "name", where, true);
+  if (!std::regex_match(e.name, std::regex("[A-Za-z0-9_]+")))
+    r.fail(where + ".name", "expected letters, digits and '_' only (it names files), got \"" + e.name + "\"");
+  if (lab.experimentIndex(e.name) >= 0) r.fail(where + ".name", "'" + e.name + "' is declared twice");
+  e.controller = r.string(-1, "controller", where, false);
+  e.task = r.string(-1, "task", where, false);
+  e.seconds = r.number(-1, "seconds", where, false, 0);
+  if (e.seconds < 0) r.fail(where + ".seconds", "expected a number > 0");
+  e.params = r.params(-1, where);
+  e.uses = readUses(r, lab, where);
+  e.runRef = r.function(-1, "run", where);
+  return e;
+}
 
-  if (r.field(t, "summary") == LUA_TFUNCTION) {
-    lab->summaryRef = luaL_ref(L, LUA_REGISTRYINDEX);
-  } else {
-    if (!lua_isnil(L, -1)) r.fail("osclab.lab.summary", "expected a function, got a " + r.typeOf(-1));
-    lua_pop(L, 1);
+// A check's experiment, by name: its index into lab.experiments.
+int checkExperiment(const Reader& r, const Lab& lab, const Check& c, const std::string& where) {
+  const int index = lab.experimentIndex(c.experiment);
+  if (index < 0) {
+    std::vector<std::string> names;
+    for (const auto& e : lab.experiments) names.push_back(e.name);
+    r.fail(where + ".experiment", "expected one of " + joinList(names) + ", got '" + c.experiment + "'");
   }
+  return index;
+}
+
+// A check's params must be params of its experiment.
+void checkParamsKnown(const Reader& r, const Lab& lab, const Check& c, const std::string& where) {
+  const Json& known = lab.experiments[static_cast<std::size_t>(c.experimentIndex)].params;
+  for (auto it = c.params.begin(); it != c.params.end(); ++it)
+    if (!known.contains(it.key())) {
+      std::vector<std::string> names;
+      for (auto k = known.begin(); k != known.end(); ++k) names.push_back(k.key());
+      r.fail(where + ".params." + it.key(), "not a param of experiment '" + c.experiment +
+                                                "' (its params: " + (names.empty() ? "none" : joinList(names)) + ")");
+    }
+}
+
+// checks[i], on top of the stack.
+Check readCheck(const Reader& r, const Lab& lab, int i) {
+  lua_State* L = r.L;
+  const std::string where = "checks[" + std::to_string(i) + "]";
+  r.allowKeys(-1, where, {"name", "experiment", "points", "visibility", "params", "tolerance",
+                          "message", "check"});
+  Check c;
+  c.name = r.string(-1, "name", where, true);
+  for (const auto& o : lab.checks)
+    if (o.name == c.name) r.fail(where + ".name", "'" + c.name + "' is declared twice");
+  c.experiment = r.string(-1, "experiment", where, true);
+  c.experimentIndex = checkExperiment(r, lab, c, where);
+  c.points = r.number(-1, "points", where, true, 0);
+  if (c.points < 0) r.fail(where + ".points", "expected a number >= 0, got " + std::to_string(c.points));
+  c.visibility = parseVisibility(r, r.string(-1, "visibility", where, false, "visible"), where);
+  c.tolerance = r.number(-1, "tolerance", where, false, 0, &c.hasTolerance);
+  c.message = r.string(-1, "message", where, false);
+  c.params = r.params(-1, where);
+  checkParamsKnown(r, lab, c, where);
+  std::vector<std::string> parameters;
+  bool vararg = false;
+  c.checkRef = r.function(-1, "check", where, &parameters, &vararg);
+  c.usesReference = checkUsesReference(parameters, vararg);
+  lua_pushvalue(L, -1);
+  c.tableRef = luaL_ref(L, LUA_REGISTRYINDEX);
+  return c;
+}
+
+// osclab.lab.limits, when given: every limit a number > 0.
+void readLimits(const Reader& r, int t, LabLimits& limits) {
+  if (r.field(t, "limits") == LUA_TTABLE) {
+    r.allowKeys(-1, "limits", {"seconds", "call_seconds", "memory_mb"});
+    limits.seconds = r.number(-1, "seconds", "limits", false, limits.seconds);
+    limits.callSeconds = r.number(-1, "call_seconds", "limits", false, limits.callSeconds);
+    limits.memoryMb = r.number(-1, "memory_mb", "limits", false, limits.memoryMb);
+    if (limits.seconds <= 0 || limits.callSeconds <= 0 || limits.memoryMb <= 0)
+      r.fail("limits", "expected numbers > 0");
+  } else if (!lua_isnil(r.L, -1)) {
+    r.fail("osclab.lab.limits", "expected a table, got a " + r.typeOf(-1));
+  }
+  lua_pop(r.L, 1);
+}
+
+// equivalent_mutants[i], on top of the stack: a mutant the lab declares the same as the solution.
+EquivalentMutant readEquivalentMutant(const Reader& r, int i) {
+  EquivalentMutant e;
+  e.where = "equivalent_mutants[" + std::to_string(i) + "]";
+  r.allowKeys(-1, e.where, {"rule", "line", "mutant", "reason"});
+  e.rule = r.string(-1, "rule", e.where, true);
+  const auto& rules = mutationRules();
+  if (std::find(rules.begin(), rules.end(), e.rule) == rules.end())
+    r.fail(e.where + ".rule", "expected one of " + joinList(rules) + ", got '" + e.rule + "'");
+  const double line = r.number(-1, "line", e.where, true, 0);
+  if (line < 1 || line != std::floor(line))
+    r.fail(e.where + ".line", "expected a line number of the reference solution (a whole number >= 1), got " +
+                                  std::to_string(line));
+  e.line = static_cast<int>(line);
+  e.mutant = r.string(-1, "mutant", e.where, false);
+  e.reason = r.string(-1, "reason", e.where, true);
+  if (e.reason.find_first_not_of(" \t\n") == std::string::npos)
+    r.fail(e.where + ".reason", "expected why the mutant computes the same as the solution, got an empty string");
+  return e;
+}
+
+// osclab.lab.summary, when given: a reference to the function (LUA_NOREF without one).
+int readSummary(const Reader& r, int t) {
+  if (r.field(t, "summary") == LUA_TFUNCTION) return luaL_ref(r.L, LUA_REGISTRYINDEX);
+  if (!lua_isnil(r.L, -1)) r.fail("osclab.lab.summary", "expected a function, got a " + r.typeOf(-1));
+  lua_pop(r.L, 1);
+  return LUA_NOREF;
+}
+
+}  // namespace
+
+std::unique_ptr<Lab> Lab::load(const std::string& path, const std::vector<std::string>& labArguments,
+                               const std::string& outputDirectory) {
+  std::unique_ptr<Lab> lab(new Lab());
+  lab->path_ = path;
+  const std::string display = displayPath(path);
+  const std::string script = readLabScript(path, display);
+  lab->dir_ = fs::path(path).parent_path().string();
+  if (lab->dir_.empty()) lab->dir_ = ".";
+  lua_State* L = luaL_newstate();
+  if (!L) throw LabError("cannot create a Lua state (out of memory)");
+  lab->L_ = L;  // closed by ~Lab whatever fails from here on
+  openLabState(L);
+  setLabArguments(L, labArguments);
+  lua::setOutputDirectory(L, outputDirectory.empty() ? "out/" + fs::path(path).stem().string() : outputDirectory);
+
+  Reader r{L, display};
+  runLabScript(r, path, script, labArguments);
+  const int t = lua_gettop(L);
+  readLabFields(r, t, lab->dir_, *lab);
+  r.list(t, "functions", "osclab.lab.", true, [&](int i) { lab->functions.push_back(readFunction(r, *lab, i)); });
+  r.list(t, "experiments", "osclab.lab.", true, [&](int i) { lab->experiments.push_back(readExperiment(r, *lab, i)); });
+  if (lab->experiments.empty()) r.fail("osclab.lab.experiments", "expected at least one experiment");
+  r.list(t, "checks", "osclab.lab.", false, [&](int i) { lab->checks.push_back(readCheck(r, *lab, i)); });
+  readLimits(r, t, lab->limits);
+  r.list(t, "equivalent_mutants", "osclab.lab.", false,
+         [&](int i) { lab->equivalentMutants.push_back(readEquivalentMutant(r, i)); });
+  lab->summaryRef = readSummary(r, t);
 
   checkDeclaredPoints(*lab, r);
   checkReferenceDefinesFunctions(*lab, r);
