@@ -381,109 +381,127 @@ struct SharedProbe {
 
 }  // namespace
 
-RunRecord runExperiment(const Lab& lab, const RunKey& key, const Solution& solution, const RunOptions& options) {
-  if (interruptSignal()) return interruptedRecord(key);
+namespace {
+
+// The `run` table an experiment's run function gets: its name, whether to plot, whether it is
+// graded, whose solution runs.
+void pushRunTable(lua_State* L, const RunKey& key, const Solution& solution, const RunOptions& options) {
+  lua_createtable(L, 0, 4);
+  lua_pushstring(L, key.name.c_str());
+  lua_setfield(L, -2, "name");
+  lua_pushboolean(L, options.plots);
+  lua_setfield(L, -2, "plots");
+  lua_pushboolean(L, options.grading);
+  lua_setfield(L, -2, "grading");
+  lua_pushstring(L, solution.reference ? "reference" : "student");
+  lua_setfield(L, -2, "solution");
+}
+
+// The run function raised `error`: who is to blame, and what to say, into `out`.
+void describeRunError(lua_State* L, const std::string& error, const StudentProxy& proxy, const Solution& solution,
+                      const std::string& labDisplay, Json& out) {
+  std::string traceback;
+  const std::string raw = firstPart(error, &traceback);
+  std::string message = stripLabPosition(raw, labDisplay);
+  if (solutionRaised(L, proxy)) {
+    // The solution failed inside a call: blame it, keeping what the lab or bindings added.
+    if (message.find(proxy.lastError) == std::string::npos) message = proxy.lastError;
+    // The bindings name a C closure by its (absent) source; the student knows it by name.
+    const std::string anonymous = "'function defined at [C]:-1'";
+    if (auto p = message.find(anonymous); p != std::string::npos)
+      message.replace(p, anonymous.size(), "'" + proxy.lastFunction + "'");
+    markFailure(out, proxy.lastKind, !solution.reference);
+  } else {
+    // The lab's own code failed (or its bindings, on the lab's values): a grader fault,
+    // unless a binding refused a value the solution returned (the lab passed it on).
+    const bool student = !solution.reference && solutionsValueRefused(L, proxy);
+    if (!student) message = raw;  // the lab's own error: where in the lab it is
+    out["kind"] = student ? "error" : "lab error";
+    out["student"] = student;
+    out["traceback"] = traceback;
+  }
+  out["error"] = message;
+}
+
+// Loads the solution into the sandbox (the probe says the worker is in the solution's code
+// meanwhile). False, with what failed in `out`, when it does not load.
+bool loadSolution(StudentState& state, const Solution& solution, RunProbe* probe, Json& out) {
+  if (probe) probe->inStudent = 1;
+  try {
+    if (solution.source)
+      state.loadSource(*solution.source, solution.display);
+    else
+      state.load(solution.path, solution.display);
+    if (probe) probe->inStudent = 0;
+    return true;
+  } catch (const StudentError& e) {
+    markFailure(out, e.kindName(), !solution.reference);  // the reference failing to load is the lab's problem
+    out["error"] = e.what();
+    out["printed"] = state.takeOutput();
+    return false;
+  }
+}
+
+// What a run's worker does (in the forked process): load the solution into a sandbox, call the
+// experiment's run function with it under the lab's instruction budget, and answer with the
+// outcome (or what failed) as JSON.
+std::string runInWorker(const Lab& lab, const RunKey& key, const Solution& solution, const RunOptions& options,
+                        RunProbe* probe, double runSeconds) {
   const Experiment& exp = lab.experiments[static_cast<std::size_t>(key.experiment)];
   const std::string labDisplay = displayPath(lab.path());
-  SharedProbe shared;
-  RunProbe* probe = shared.probe;
-
-  // The run's limit is CPU time (counted work: the lab's and the solution's), never wall time;
-  // the kill timer is a hang guard far above it (docs/grading.md, "Determinism").
-  const double runSeconds = exp.seconds > 0 ? exp.seconds : lab.limits.seconds;
-  auto job = [&]() -> std::string {
-    lua_State* L = lab.L();
-    lua_settop(L, 0);
-    g_probe = probe;
-    if (!options.outputDirectory.empty()) lua::setOutputDirectory(L, options.outputDirectory);
-    const SandboxLimits limits =
-        SandboxLimits::forLab(lab.limits.callSeconds, runSeconds,
-                              static_cast<std::size_t>(lab.limits.memoryMb * 1024 * 1024));
-    StudentState state(limits);
-    // Contexts copied into the student's state need their metatable there (until openMatrices,
-    // which the sandbox calls, registers it itself).
-    if (luaL_getmetatable(state.state(), "osclab.Context") == LUA_TNIL) lua::registerContext(state.state());
-    lua_settop(state.state(), 0);
-    Json out{{"ok", false}};
-    // The report's copy of every simulation (in this worker only: it is a fork).
-    report::Capture capture;
-    if (options.animate)
-      lua::setSimulationObserver([&capture](const lua::LuaResult& r) { capture.add(r.plant, r.result, r.label); });
-    auto answer = [&](Json& j) {
-      if (options.animate) j["animation"] = capture.take();
-      return dumpJson(j);
-    };
-    if (probe) probe->inStudent = 1;
-    try {
-      if (solution.source)
-        state.loadSource(*solution.source, solution.display);
-      else
-        state.load(solution.path, solution.display);
-      if (probe) probe->inStudent = 0;
-    } catch (const StudentError& e) {
-      markFailure(out, e.kindName(), !solution.reference);  // the reference failing to load is the lab's problem
-      out["error"] = e.what();
-      out["printed"] = state.takeOutput();
-      return dumpJson(out);
-    }
-    StudentProxy proxy;
-    proxy.state = &state;
-    proxy.display = solution.display;
-    proxy.probe = probe;
-    g_labLoopMessage = labLoopMessage(labDisplay, exp.name, exp.seconds > 0 ? exp.seconds : lab.limits.seconds);
-    lua_sethook(L, labBudgetHook, LUA_MASKCOUNT, kLabHookInterval);
-    lua_rawgeti(L, LUA_REGISTRYINDEX, exp.runRef);
-    pushStudentTable(L, lab, &proxy, solution);
-    pushJson(L, key.params);
-    lua_createtable(L, 0, 4);
-    lua_pushstring(L, key.name.c_str());
-    lua_setfield(L, -2, "name");
-    lua_pushboolean(L, options.plots);
-    lua_setfield(L, -2, "plots");
-    lua_pushboolean(L, options.grading);
-    lua_setfield(L, -2, "grading");
-    lua_pushstring(L, solution.reference ? "reference" : "student");
-    lua_setfield(L, -2, "solution");
-    std::string error;
-    lua::clearRefusal(L);
-    const bool ok = protectedCall(L, 3, 1, error);
-    out["printed"] = state.takeOutput();
-    if (!ok) {
-      std::string traceback;
-      const std::string raw = firstPart(error, &traceback);
-      std::string message = stripLabPosition(raw, labDisplay);
-      if (solutionRaised(L, proxy)) {
-        // The solution failed inside a call: blame it, keeping what the lab or bindings added.
-        if (message.find(proxy.lastError) == std::string::npos) message = proxy.lastError;
-        // The bindings name a C closure by its (absent) source; the student knows it by name.
-        const std::string anonymous = "'function defined at [C]:-1'";
-        if (auto p = message.find(anonymous); p != std::string::npos)
-          message.replace(p, anonymous.size(), "'" + proxy.lastFunction + "'");
-        markFailure(out, proxy.lastKind, !solution.reference);
-      } else {
-        // The lab's own code failed (or its bindings, on the lab's values): a grader fault,
-        // unless a binding refused a value the solution returned (the lab passed it on).
-        const bool student = !solution.reference && solutionsValueRefused(L, proxy);
-        if (!student) message = raw;  // the lab's own error: where in the lab it is
-        out["kind"] = student ? "error" : "lab error";
-        out["student"] = student;
-        out["traceback"] = traceback;
-      }
-      out["error"] = message;
-      return answer(out);
-    }
-    try {
-      out["outcome"] = toJson(L, -1, "outcome");
-    } catch (const std::exception& e) {
-      out["kind"] = "lab error";
-      out["error"] = labDisplay + ": experiment '" + exp.name + "' returned a bad outcome: " + e.what();
-      return answer(out);
-    }
-    out["ok"] = true;
-    lua_settop(L, 0);
-    return answer(out);
+  lua_State* L = lab.L();
+  lua_settop(L, 0);
+  g_probe = probe;
+  if (!options.outputDirectory.empty()) lua::setOutputDirectory(L, options.outputDirectory);
+  const SandboxLimits limits = SandboxLimits::forLab(lab.limits.callSeconds, runSeconds,
+                                                     static_cast<std::size_t>(lab.limits.memoryMb * 1024 * 1024));
+  StudentState state(limits);
+  // Contexts copied into the student's state need their metatable there (until openMatrices,
+  // which the sandbox calls, registers it itself).
+  if (luaL_getmetatable(state.state(), "osclab.Context") == LUA_TNIL) lua::registerContext(state.state());
+  lua_settop(state.state(), 0);
+  Json out{{"ok", false}};
+  // The report's copy of every simulation (in this worker only: it is a fork).
+  report::Capture capture;
+  if (options.animate)
+    lua::setSimulationObserver([&capture](const lua::LuaResult& r) { capture.add(r.plant, r.result, r.label); });
+  auto answer = [&](Json& j) {
+    if (options.animate) j["animation"] = capture.take();
+    return dumpJson(j);
   };
+  if (!loadSolution(state, solution, probe, out)) return dumpJson(out);
+  StudentProxy proxy;
+  proxy.state = &state;
+  proxy.display = solution.display;
+  proxy.probe = probe;
+  g_labLoopMessage = labLoopMessage(labDisplay, exp.name, exp.seconds > 0 ? exp.seconds : lab.limits.seconds);
+  lua_sethook(L, labBudgetHook, LUA_MASKCOUNT, kLabHookInterval);
+  lua_rawgeti(L, LUA_REGISTRYINDEX, exp.runRef);
+  pushStudentTable(L, lab, &proxy, solution);
+  pushJson(L, key.params);
+  pushRunTable(L, key, solution, options);
+  std::string error;
+  lua::clearRefusal(L);
+  const bool ok = protectedCall(L, 3, 1, error);
+  out["printed"] = state.takeOutput();
+  if (!ok) {
+    describeRunError(L, error, proxy, solution, labDisplay, out);
+    return answer(out);
+  }
+  try {
+    out["outcome"] = toJson(L, -1, "outcome");
+  } catch (const std::exception& e) {
+    out["kind"] = "lab error";
+    out["error"] = labDisplay + ": experiment '" + exp.name + "' returned a bad outcome: " + e.what();
+    return answer(out);
+  }
+  out["ok"] = true;
+  lua_settop(L, 0);
+  return answer(out);
+}
 
+// The worker's limits for a run: its CPU time, and what it may write.
+WorkerLimits workerLimitsFor(const RunOptions& options, double runSeconds) {
   WorkerLimits wl = WorkerLimits::forCpuSeconds(runSeconds);
   wl.forbidWritesAndProcesses = !options.allowWrites;
   if (options.allowWrites) {
@@ -498,6 +516,112 @@ RunRecord runExperiment(const Lab& lab, const RunKey& key, const Solution& solut
   // The report's copy travels beside the outcome: room for it on top of the outcome's own, so
   // that keeping it can never make a run's answer too large.
   if (options.animate) wl.maxOutputBytes += 2 * report::kCaptureBudgetBytes;
+  return wl;
+}
+
+// A worker stopped by a time limit: the lab's loop, the machine's load (the wall-clock guard
+// first), or the solution's CPU time (false: the solution's failure).
+bool timedOutRecord(const WorkerOutcome& w, const WorkerLimits& wl, const RunProbe* probe, bool inStudent,
+                    const std::string& who, const std::string& labDisplay, const std::string& experiment,
+                    RunRecord& r) {
+  char buf[64];
+  const double limit = w.cpuLimit ? wl.cpuSeconds : wl.wallSeconds;
+  std::snprintf(buf, sizeof buf, "%g", limit);
+  if (!inStudent && probe && labWasLooping(*probe)) {
+    r.kind = "lab error";
+    // The CPU-time limit, whether it or the wall-clock guard (kWallGuardFactor times as long,
+    // and first on a loaded machine) stopped the worker: the reason must not depend on load.
+    r.error = labLoopMessage(labDisplay, experiment, wl.cpuSeconds);
+    return true;
+  }
+  if (!w.cpuLimit) {
+    // The kill timer (kWallGuardFactor times the CPU-time limit) before the CPU-time limit:
+    // the worker got too little CPU, which is the machine's doing (solutions cannot block).
+    char cpu[64];
+    std::snprintf(cpu, sizeof cpu, "%g", wl.cpuSeconds);
+    r.kind = "grader error";
+    r.error = who + " of experiment '" + experiment + "' did not finish within " + buf +
+              " s of wall-clock time (the hang guard) before its CPU-time limit of " + cpu +
+              " s: the machine was overloaded (or the grader hung)";
+    return true;
+  }
+  r.kind = "timeout";
+  r.error = who + " of experiment '" + experiment + "' used more than " + buf +
+            " s of CPU time (the run's CPU-time limit) and was stopped";
+  return false;
+}
+
+// A worker that died: killed from outside or outside the solution's code (the grader's
+// problem), or in the solution's code (false: the solution's failure).
+bool crashedRecord(const WorkerOutcome& w, bool inStudent, const std::string& who, const std::string& experiment,
+                   RunRecord& r) {
+  if ((w.signal != 0 && killedFromOutside(w.signal)) || !inStudent) {
+    r.kind = "grader error";
+    r.error = "the worker process of experiment '" + experiment + "' " +
+              (w.signal != 0 && killedFromOutside(w.signal)
+                   ? "was killed from outside (" + signalName(w.signal) + ")"
+                   : "died outside the solution's code, in the lab's or the grader's (" +
+                         (w.signal != 0 ? signalName(w.signal) : w.message) + ")");
+    return true;
+  }
+  r.kind = "crashed";
+  r.error = who + " of experiment '" + experiment + "' crashed the worker process (" + signalName(w.signal) +
+            "); only this experiment's checks are affected";
+  return false;
+}
+
+// What the worker's outcome `w` says about the run, beside where it stopped (`inStudent`: in
+// the solution's code) and whose solution it ran. Returns true when the record is final (a
+// grader or lab fault, or the worker's own answer); false when it is the solution's failure,
+// to be marked as such by the caller.
+bool recordOfOutcome(const WorkerOutcome& w, const WorkerLimits& wl, const RunProbe* probe, bool inStudent,
+                     const std::string& who, const std::string& labDisplay, const std::string& experiment,
+                     RunRecord& r) {
+  switch (w.status) {
+    case WorkerOutcome::Status::Ok: {
+      Json j = Json::parse(w.payload, nullptr, false);
+      if (j.is_discarded()) {
+        r.kind = "grader error";
+        r.error = "the worker's answer could not be read";
+        return true;
+      }
+      double secs = r.seconds;
+      r = RunRecord::fromJson(j);
+      r.seconds = secs;
+      return true;
+    }
+    case WorkerOutcome::Status::TimedOut:
+      return timedOutRecord(w, wl, probe, inStudent, who, labDisplay, experiment, r);
+    case WorkerOutcome::Status::Crashed:
+      return crashedRecord(w, inStudent, who, experiment, r);
+    case WorkerOutcome::Status::OutputTooLarge:
+      r.kind = "output too large";
+      r.error = who + " of experiment '" + experiment + "' produced an outcome larger than the limit";
+      return false;
+    case WorkerOutcome::Status::Failed:
+      if (!w.studentError && !inStudent) {
+        r.kind = "grader error";
+        r.error = "the worker of experiment '" + experiment + "' failed: " + w.message;
+        return true;
+      }
+      r.kind = "error";
+      r.error = w.message;
+      return false;
+  }
+  return false;
+}
+
+}  // namespace
+
+RunRecord runExperiment(const Lab& lab, const RunKey& key, const Solution& solution, const RunOptions& options) {
+  if (interruptSignal()) return interruptedRecord(key);
+  const Experiment& exp = lab.experiments[static_cast<std::size_t>(key.experiment)];
+  SharedProbe shared;
+  RunProbe* probe = shared.probe;
+  // The run's limit is CPU time (counted work: the lab's and the solution's), never wall time;
+  // the kill timer is a hang guard far above it (docs/grading.md, "Determinism").
+  const double runSeconds = exp.seconds > 0 ? exp.seconds : lab.limits.seconds;
+  const WorkerLimits wl = workerLimitsFor(options, runSeconds);
 
   // A fork copies unflushed buffers; flush so the child cannot print them a second time.
   std::cout.flush();
@@ -507,7 +631,7 @@ RunRecord runExperiment(const Lab& lab, const RunKey& key, const Solution& solut
   RunRecord r;
   WorkerOutcome w;
   try {
-    w = runIsolated(job, wl);
+    w = runIsolated([&] { return runInWorker(lab, key, solution, options, probe, runSeconds); }, wl);
   } catch (const std::exception& e) {
     r.kind = "grader error";
     r.error = std::string("could not start a worker process: ") + e.what();
@@ -517,74 +641,7 @@ RunRecord runExperiment(const Lab& lab, const RunKey& key, const Solution& solut
   r.seconds = w.seconds;
   const std::string who = solution.reference ? "the reference solution's run" : "the run";
   const bool inStudent = probe && probe->inStudent.load() != 0;
-  switch (w.status) {
-    case WorkerOutcome::Status::Ok: {
-      Json j = Json::parse(w.payload, nullptr, false);
-      if (j.is_discarded()) {
-        r.kind = "grader error";
-        r.error = "the worker's answer could not be read";
-        return r;
-      }
-      double secs = r.seconds;
-      r = RunRecord::fromJson(j);
-      r.seconds = secs;
-      return r;
-    }
-    case WorkerOutcome::Status::TimedOut: {
-      char buf[64];
-      const double limit = w.cpuLimit ? wl.cpuSeconds : wl.wallSeconds;
-      std::snprintf(buf, sizeof buf, "%g", limit);
-      if (!inStudent && probe && labWasLooping(*probe)) {
-        r.kind = "lab error";
-        // The CPU-time limit, whether it or the wall-clock guard (kWallGuardFactor times as long,
-        // and first on a loaded machine) stopped the worker: the reason must not depend on load.
-        r.error = labLoopMessage(labDisplay, exp.name, wl.cpuSeconds);
-        return r;
-      }
-      if (!w.cpuLimit) {
-        // The kill timer (kWallGuardFactor times the CPU-time limit) before the CPU-time limit:
-        // the worker got too little CPU, which is the machine's doing (solutions cannot block).
-        char cpu[64];
-        std::snprintf(cpu, sizeof cpu, "%g", wl.cpuSeconds);
-        r.kind = "grader error";
-        r.error = who + " of experiment '" + exp.name + "' did not finish within " + buf +
-                  " s of wall-clock time (the hang guard) before its CPU-time limit of " + cpu +
-                  " s: the machine was overloaded (or the grader hung)";
-        return r;
-      }
-      r.kind = "timeout";
-      r.error = who + " of experiment '" + exp.name + "' used more than " + buf +
-                " s of CPU time (the run's CPU-time limit) and was stopped";
-      break;
-    }
-    case WorkerOutcome::Status::Crashed:
-      if ((w.signal != 0 && killedFromOutside(w.signal)) || !inStudent) {
-        r.kind = "grader error";
-        r.error = "the worker process of experiment '" + exp.name + "' " +
-                  (w.signal != 0 && killedFromOutside(w.signal)
-                       ? "was killed from outside (" + signalName(w.signal) + ")"
-                       : "died outside the solution's code, in the lab's or the grader's (" +
-                             (w.signal != 0 ? signalName(w.signal) : w.message) + ")");
-        return r;
-      }
-      r.kind = "crashed";
-      r.error = who + " of experiment '" + exp.name + "' crashed the worker process (" +
-                signalName(w.signal) + "); only this experiment's checks are affected";
-      break;
-    case WorkerOutcome::Status::OutputTooLarge:
-      r.kind = "output too large";
-      r.error = who + " of experiment '" + exp.name + "' produced an outcome larger than the limit";
-      break;
-    case WorkerOutcome::Status::Failed:
-      if (!w.studentError && !inStudent) {
-        r.kind = "grader error";
-        r.error = "the worker of experiment '" + exp.name + "' failed: " + w.message;
-        return r;
-      }
-      r.kind = "error";
-      r.error = w.message;
-      break;
-  }
+  if (recordOfOutcome(w, wl, probe, inStudent, who, displayPath(lab.path()), exp.name, r)) return r;
   r.studentFault = !solution.reference;
   if (solution.reference) r.kind = "lab error";  // the reference failing is the lab's problem
   return r;
@@ -640,31 +697,40 @@ RunRecord runTask(const Lab& lab, const RunTask& t, std::size_t index, std::size
 
 }  // namespace
 
-std::vector<RunRecord> runConcurrently(const Lab& lab, const std::vector<RunTask>& tasks, int jobs, int* lanesUsed) {
-  std::vector<RunRecord> records(tasks.size());
-  const int lanes = std::max(1, std::min<int>(jobs > 0 ? jobs : defaultJobs(), static_cast<int>(tasks.size())));
-  if (lanesUsed) *lanesUsed = 1;
-  auto sequential = [&] {
-    for (std::size_t i = 0; i < tasks.size(); ++i) records[i] = runTask(lab, tasks[i], i, tasks.size());
-    return records;
-  };
-  if (lanes == 1) return sequential();
+namespace {
 
-  using Counter = std::atomic<std::size_t>;
-  static_assert(Counter::is_always_lock_free, "the task counter is shared between processes");
-  void* shared = ::mmap(nullptr, sizeof(Counter), PROT_READ | PROT_WRITE, MAP_SHARED | MAP_ANONYMOUS, -1, 0);
-  if (shared == MAP_FAILED) return sequential();  // one lane gives the same records
-  Counter* next = new (shared) Counter(0);
+using TaskCounter = std::atomic<std::size_t>;
+static_assert(TaskCounter::is_always_lock_free, "the task counter is shared between processes");
 
-  struct Helper {
-    pid_t pid;
-    int fd;
-  };
-  std::vector<Helper> helpers;
+// A helper lane: a forked process taking tasks from the shared counter; its records come back
+// through `fd` once it has none left.
+struct HelperLane {
+  pid_t pid;
+  int fd;
+};
+
+// In a helper lane's process: runs tasks until none are left, then sends {"<task index>": record}
+// on `fd`, and exits.
+[[noreturn]] void runHelperLane(const Lab& lab, const std::vector<RunTask>& tasks, TaskCounter* next, int fd,
+                                const std::vector<HelperLane>& others, pid_t parent) {
+  for (const HelperLane& o : others) ::close(o.fd);
+  ::prctl(PR_SET_PDEATHSIG, SIGKILL);  // the grader died: so does its helper (and its worker)
+  if (::getppid() != parent) std::_Exit(1);
+  Json done = Json::object();
+  for (std::size_t i; (i = next->fetch_add(1)) < tasks.size();)
+    done[std::to_string(i)] = runTask(lab, tasks[i], i, tasks.size()).toJson();
+  writeAllTo(fd, dumpJson(done));
+  std::_Exit(0);
+}
+
+// Forks up to `lanes - 1` helper lanes (fewer if a pipe or fork fails: fewer lanes, same records).
+std::vector<HelperLane> startHelperLanes(const Lab& lab, const std::vector<RunTask>& tasks, TaskCounter* next,
+                                         int lanes) {
+  std::vector<HelperLane> helpers;
   const pid_t parent = ::getpid();
   for (int h = 1; h < lanes; ++h) {
     int fds[2];
-    if (::pipe2(fds, O_CLOEXEC) != 0) break;  // fewer lanes, same records
+    if (::pipe2(fds, O_CLOEXEC) != 0) break;
     std::cout.flush();
     std::cerr.flush();
     std::fflush(nullptr);
@@ -675,56 +741,69 @@ std::vector<RunRecord> runConcurrently(const Lab& lab, const std::vector<RunTask
       break;
     }
     if (pid == 0) {
-      // A helper lane: runs tasks until none are left, then sends {"<task index>": record}.
       ::close(fds[0]);
-      for (const Helper& o : helpers) ::close(o.fd);
-      ::prctl(PR_SET_PDEATHSIG, SIGKILL);  // the grader died: so does its helper (and its worker)
-      if (::getppid() != parent) std::_Exit(1);
-      Json done = Json::object();
-      for (std::size_t i; (i = next->fetch_add(1)) < tasks.size();)
-        done[std::to_string(i)] = runTask(lab, tasks[i], i, tasks.size()).toJson();
-      writeAllTo(fds[1], dumpJson(done));
-      std::_Exit(0);
+      runHelperLane(lab, tasks, next, fds[1], helpers, parent);
     }
     ::close(fds[1]);
-    helpers.push_back(Helper{pid, fds[0]});
+    helpers.push_back(HelperLane{pid, fds[0]});
   }
-  if (lanesUsed) *lanesUsed = 1 + static_cast<int>(helpers.size());
+  return helpers;
+}
 
+// Reads a helper lane's records (to its end of file), reaps it, and files the records it sent
+// for tasks not yet recorded.
+void collectHelperLane(const HelperLane& h, std::vector<RunRecord>& records, std::vector<bool>& got) {
+  std::string data;
+  char buf[65536];
+  for (;;) {
+    const ssize_t n = ::read(h.fd, buf, sizeof buf);
+    if (n > 0)
+      data.append(buf, static_cast<std::size_t>(n));
+    else if (!(n < 0 && errno == EINTR))
+      break;
+  }
+  ::close(h.fd);
+  int status = 0;
+  while (::waitpid(h.pid, &status, 0) < 0 && errno == EINTR) {
+  }
+  const Json j = Json::parse(data, nullptr, false);
+  if (!j.is_object()) return;
+  for (auto it = j.begin(); it != j.end(); ++it) {
+    const std::size_t i = std::stoul(it.key());
+    if (i < records.size() && !got[i]) {
+      records[i] = RunRecord::fromJson(it.value());
+      got[i] = true;
+    }
+  }
+}
+
+}  // namespace
+
+std::vector<RunRecord> runConcurrently(const Lab& lab, const std::vector<RunTask>& tasks, int jobs, int* lanesUsed) {
+  std::vector<RunRecord> records(tasks.size());
+  const int lanes = std::max(1, std::min<int>(jobs > 0 ? jobs : defaultJobs(), static_cast<int>(tasks.size())));
+  if (lanesUsed) *lanesUsed = 1;
+  auto sequential = [&] {
+    for (std::size_t i = 0; i < tasks.size(); ++i) records[i] = runTask(lab, tasks[i], i, tasks.size());
+    return records;
+  };
+  if (lanes == 1) return sequential();
+  void* shared = ::mmap(nullptr, sizeof(TaskCounter), PROT_READ | PROT_WRITE, MAP_SHARED | MAP_ANONYMOUS, -1, 0);
+  if (shared == MAP_FAILED) return sequential();  // one lane gives the same records
+  TaskCounter* next = new (shared) TaskCounter(0);
+
+  const std::vector<HelperLane> helpers = startHelperLanes(lab, tasks, next, lanes);
+  if (lanesUsed) *lanesUsed = 1 + static_cast<int>(helpers.size());
   std::vector<bool> got(tasks.size(), false);
   for (std::size_t i; (i = next->fetch_add(1)) < tasks.size();) {
     records[i] = runTask(lab, tasks[i], i, tasks.size());
     got[i] = true;
   }
-
   // Our lane is done, so every run before the last one taken has been started: only now the
   // helpers' records (which may hold reference outcomes) come into this process.
-  for (const Helper& h : helpers) {
-    std::string data;
-    char buf[65536];
-    for (;;) {
-      const ssize_t n = ::read(h.fd, buf, sizeof buf);
-      if (n > 0)
-        data.append(buf, static_cast<std::size_t>(n));
-      else if (!(n < 0 && errno == EINTR))
-        break;
-    }
-    ::close(h.fd);
-    int status = 0;
-    while (::waitpid(h.pid, &status, 0) < 0 && errno == EINTR) {
-    }
-    const Json j = Json::parse(data, nullptr, false);
-    if (!j.is_object()) continue;
-    for (auto it = j.begin(); it != j.end(); ++it) {
-      const std::size_t i = std::stoul(it.key());
-      if (i < tasks.size() && !got[i]) {
-        records[i] = RunRecord::fromJson(it.value());
-        got[i] = true;
-      }
-    }
-  }
-  next->~Counter();
-  ::munmap(shared, sizeof(Counter));
+  for (const HelperLane& h : helpers) collectHelperLane(h, records, got);
+  next->~TaskCounter();
+  ::munmap(shared, sizeof(TaskCounter));
   for (std::size_t i = 0; i < tasks.size(); ++i)
     if (!got[i] && interruptSignal()) {
       records[i] = interruptedRecord(*tasks[i].key);
@@ -749,37 +828,29 @@ void checkBudgetHook(lua_State* L, lua_Debug*) {
 
 }  // namespace
 
-CheckVerdict judge(const Lab& lab, int checkIndex, const RunRecord& student, const RunRecord* reference) {
-  const Check& c = lab.checks[static_cast<std::size_t>(checkIndex)];
-  CheckVerdict v;
-  v.index = checkIndex;
-  v.maxScore = c.points;
-  // The check's name is shown beside its verdict already: without a message, not again here.
-  const std::string failHead = c.message.empty() ? "Test Failed" : "Test Failed: " + c.message;
-  auto withPrinted = [&](std::string s) {
-    if (!student.printed.empty()) {
-      std::string p = student.printed.substr(0, 2000);
-      s += "\nYour code printed:\n" + p + (student.printed.size() > 2000 ? "\n..." : "");
-    }
-    return s;
-  };
-  auto notGraded = [&](const std::string& reason) {
-    v.graderProblem = true;
-    v.graderReason = reason;
-    v.output = "Not graded: " + reason + ". This is a problem of the lab or the grader, not of your code (tell "
-               "your instructor).";
-    return v;
-  };
-  if (student.graderFault()) return notGraded("experiment '" + c.experiment + "' failed in the lab's or the grader's code: " + student.error);
-  if (student.interrupted()) return notGraded(student.error);
-  if (!student.ok) {
-    v.output = withPrinted(failHead + "\n" + student.error);
-    return v;
+namespace {
+
+// `s` followed by what the solution printed in the run (its first 2000 bytes).
+std::string withPrinted(const RunRecord& student, std::string s) {
+  if (!student.printed.empty()) {
+    std::string p = student.printed.substr(0, 2000);
+    s += "\nYour code printed:\n" + p + (student.printed.size() > 2000 ? "\n..." : "");
   }
-  if (c.usesReference && (!reference || !reference->ok))
-    return notGraded("the reference solution's run of experiment '" + c.experiment + "' failed: " +
-                     (reference ? reference->error : std::string("it was not run")));
-  lua_State* L = lab.L();
+  return s;
+}
+
+// `v` as a check the lab or the grader kept from being judged, for `reason`.
+CheckVerdict notGraded(CheckVerdict v, const std::string& reason) {
+  v.graderProblem = true;
+  v.graderReason = reason;
+  v.output = "Not graded: " + reason + ". This is a problem of the lab or the grader, not of your code (tell "
+             "your instructor).";
+  return v;
+}
+
+// Calls check `c`'s function on the outcomes, under its instruction budget, leaving its two
+// results on the stack. False (with the error) when it raised one.
+bool callCheck(lua_State* L, const Check& c, const RunRecord& student, const RunRecord* reference, std::string& error) {
   lua_settop(L, 0);
   // A fresh verdict log for osclab.expect.all.
   if (lua_getfield(L, LUA_REGISTRYINDEX, "osclab.expect_reset") == LUA_TFUNCTION) {
@@ -797,43 +868,77 @@ CheckVerdict judge(const Lab& lab, int checkIndex, const RunRecord& student, con
   lua_rawgeti(L, LUA_REGISTRYINDEX, c.tableRef);
   g_hookTicks = 0;
   lua_sethook(L, checkBudgetHook, LUA_MASKCOUNT, kHookInterval);
-  std::string error;
   const bool ok = protectedCall(L, 3, 2, error);
   lua_sethook(L, nullptr, 0, 0);
-  if (!ok) {
-    lua_settop(L, 0);
-    return notGraded("check '" + c.name + "' raised an error: " + firstPart(error, nullptr));
-  }
-  double fraction = 0;
-  std::string problem;
+  return ok;
+}
+
+// The check's verdict at stack index -2 as the fraction of its points (true 1, false 0, or a
+// number in [0, 1]); what is wrong with it otherwise (empty when nothing is).
+std::string verdictFraction(lua_State* L, double& fraction) {
+  fraction = 0;
   if (lua_type(L, -2) == LUA_TBOOLEAN) {
     fraction = lua_toboolean(L, -2) ? 1.0 : 0.0;
-  } else if (lua_type(L, -2) == LUA_TNUMBER) {
-    fraction = lua_tonumber(L, -2);
-    if (!(fraction >= 0 && fraction <= 1)) {
-      problem = "the check returned " + formatNumber(fraction) + ", expected true/false or a number in [0, 1]";
-      fraction = 0;
-    }
-  } else {
-    problem = std::string("the check returned ") + luaL_typename(L, -2) +
-              ", expected true/false or a number in [0, 1]";
+    return "";
   }
+  if (lua_type(L, -2) == LUA_TNUMBER) {
+    fraction = lua_tonumber(L, -2);
+    if (fraction >= 0 && fraction <= 1) return "";
+    const std::string problem = "the check returned " + formatNumber(fraction) + ", expected true/false or a number in [0, 1]";
+    fraction = 0;
+    return problem;
+  }
+  return std::string("the check returned ") + luaL_typename(L, -2) + ", expected true/false or a number in [0, 1]";
+}
+
+// The output of a judged check: the detail of a pass; "Partial credit (P%)" or "Test Failed"
+// with the message, the detail and what the solution printed otherwise.
+std::string judgedOutput(const Check& c, const RunRecord& student, double fraction, const std::string& detail,
+                         const std::string& failHead) {
+  if (fraction >= 1.0) return detail;
+  if (fraction > 0) {
+    char pct[32];
+    std::snprintf(pct, sizeof pct, "%.0f%%", fraction * 100);
+    return withPrinted(student, "Partial credit (" + std::string(pct) + ")" + (c.message.empty() ? "" : ": " + c.message) +
+                                    (detail.empty() ? "" : "\n" + detail));
+  }
+  return withPrinted(student, failHead + (detail.empty() ? "" : "\n" + detail));
+}
+
+}  // namespace
+
+CheckVerdict judge(const Lab& lab, int checkIndex, const RunRecord& student, const RunRecord* reference) {
+  const Check& c = lab.checks[static_cast<std::size_t>(checkIndex)];
+  CheckVerdict v;
+  v.index = checkIndex;
+  v.maxScore = c.points;
+  // The check's name is shown beside its verdict already: without a message, not again here.
+  const std::string failHead = c.message.empty() ? "Test Failed" : "Test Failed: " + c.message;
+  if (student.graderFault())
+    return notGraded(v, "experiment '" + c.experiment + "' failed in the lab's or the grader's code: " + student.error);
+  if (student.interrupted()) return notGraded(v, student.error);
+  if (!student.ok) {
+    v.output = withPrinted(student, failHead + "\n" + student.error);
+    return v;
+  }
+  if (c.usesReference && (!reference || !reference->ok))
+    return notGraded(v, "the reference solution's run of experiment '" + c.experiment + "' failed: " +
+                            (reference ? reference->error : std::string("it was not run")));
+  lua_State* L = lab.L();
+  std::string error;
+  if (!callCheck(L, c, student, reference, error)) {
+    lua_settop(L, 0);
+    return notGraded(v, "check '" + c.name + "' raised an error: " + firstPart(error, nullptr));
+  }
+  double fraction = 0;
+  const std::string problem = verdictFraction(L, fraction);
   std::string detail;
   if (lua_type(L, -1) == LUA_TSTRING || lua_type(L, -1) == LUA_TNUMBER) detail = lua_tostring(L, -1);
   lua_settop(L, 0);
-  if (!problem.empty()) return notGraded("check '" + c.name + "': " + problem);
+  if (!problem.empty()) return notGraded(v, "check '" + c.name + "': " + problem);
   v.score = c.points * fraction;
   v.passed = fraction >= 1.0;
-  if (v.passed) {
-    v.output = detail;
-  } else if (fraction > 0) {
-    char pct[32];
-    std::snprintf(pct, sizeof pct, "%.0f%%", fraction * 100);
-    v.output = withPrinted("Partial credit (" + std::string(pct) + ")" + (c.message.empty() ? "" : ": " + c.message) +
-                           (detail.empty() ? "" : "\n" + detail));
-  } else {
-    v.output = withPrinted(failHead + (detail.empty() ? "" : "\n" + detail));
-  }
+  v.output = judgedOutput(c, student, fraction, detail, failHead);
   return v;
 }
 

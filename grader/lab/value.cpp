@@ -95,6 +95,78 @@ Json resultSummary(lua_State* L, int idx) {
   return j;
 }
 
+namespace {
+
+// What the keys of the table at `idx` are: how many, and whether all are strings, or exactly
+// 1..n with n its length (a list). A key of another type is an error naming `path`.
+struct TableKeys {
+  lua_Integer n = 0, count = 0;
+  bool stringKeys = true, listKeys = true;
+};
+
+TableKeys tableKeys(lua_State* L, int idx, const std::string& path) {
+  TableKeys keys;
+  keys.n = static_cast<lua_Integer>(lua_rawlen(L, idx));
+  lua_pushnil(L);
+  while (lua_next(L, idx)) {
+    ++keys.count;
+    if (lua_type(L, -2) == LUA_TSTRING) {
+      keys.listKeys = false;
+    } else if (lua_isinteger(L, -2)) {
+      keys.stringKeys = false;
+      lua_Integer k = lua_tointeger(L, -2);
+      if (k < 1 || k > keys.n) keys.listKeys = false;
+    } else {
+      lua_pop(L, 2);
+      throw std::invalid_argument(path + ": table keys must be strings or 1..n, found a " +
+                                  std::string(luaL_typename(L, -1)) + " key");
+    }
+    lua_pop(L, 1);
+  }
+  return keys;
+}
+
+// The table at `idx` with string keys, as an object; a key starting with '$' is reserved (the
+// tags of vectors and matrices).
+Json objectJson(lua_State* L, int idx, const std::string& path, int depth) {
+  Json o = Json::object();
+  lua_pushnil(L);
+  while (lua_next(L, idx)) {
+    std::string key = lua_tostring(L, -2);
+    if (!key.empty() && key[0] == '$') {
+      lua_pop(L, 2);
+      throw std::invalid_argument(path + ": keys starting with '$' are reserved, found '" + key + "'");
+    }
+    try {
+      o[key] = toJson(L, -1, path + "." + key, depth + 1);
+    } catch (...) {
+      lua_pop(L, 2);
+      throw;
+    }
+    lua_pop(L, 1);
+  }
+  return o;
+}
+
+// A table: a list when its keys are exactly 1..n; otherwise an object with string keys.
+Json tableJson(lua_State* L, int idx, const std::string& path, int depth) {
+  const TableKeys keys = tableKeys(L, idx, path);
+  if (keys.count == 0) return Json::object();
+  if (keys.listKeys && keys.count == keys.n) {
+    Json a = Json::array();
+    for (lua_Integer i = 1; i <= keys.n; ++i) {
+      lua_rawgeti(L, idx, i);
+      a.push_back(toJson(L, -1, path + "[" + std::to_string(i) + "]", depth + 1));
+      lua_pop(L, 1);
+    }
+    return a;
+  }
+  if (!keys.stringKeys) throw std::invalid_argument(path + ": a table mixes string keys and number keys");
+  return objectJson(L, idx, path, depth);
+}
+
+}  // namespace
+
 Json toJson(lua_State* L, int idx, const std::string& path, int depth) {
   idx = lua_absindex(L, idx);
   if (depth > kMaxDepth)
@@ -119,57 +191,7 @@ Json toJson(lua_State* L, int idx, const std::string& path, int depth) {
                                   " cannot be part of an outcome (numbers, strings, booleans, "
                                   "vectors, matrices, Results and tables of these can)");
     }
-    case LUA_TTABLE: {
-      // A list when its keys are exactly 1..n; otherwise an object with string keys.
-      const lua_Integer n = static_cast<lua_Integer>(lua_rawlen(L, idx));
-      lua_Integer count = 0;
-      bool stringKeys = true, listKeys = true;
-      lua_pushnil(L);
-      while (lua_next(L, idx)) {
-        ++count;
-        if (lua_type(L, -2) == LUA_TSTRING) {
-          listKeys = false;
-        } else if (lua_isinteger(L, -2)) {
-          stringKeys = false;
-          lua_Integer k = lua_tointeger(L, -2);
-          if (k < 1 || k > n) listKeys = false;
-        } else {
-          lua_pop(L, 2);
-          throw std::invalid_argument(path + ": table keys must be strings or 1..n, found a " +
-                                      std::string(luaL_typename(L, -1)) + " key");
-        }
-        lua_pop(L, 1);
-      }
-      if (count == 0) return Json::object();
-      if (listKeys && count == n) {
-        Json a = Json::array();
-        for (lua_Integer i = 1; i <= n; ++i) {
-          lua_rawgeti(L, idx, i);
-          a.push_back(toJson(L, -1, path + "[" + std::to_string(i) + "]", depth + 1));
-          lua_pop(L, 1);
-        }
-        return a;
-      }
-      if (!stringKeys)
-        throw std::invalid_argument(path + ": a table mixes string keys and number keys");
-      Json o = Json::object();
-      lua_pushnil(L);
-      while (lua_next(L, idx)) {
-        std::string key = lua_tostring(L, -2);
-        if (!key.empty() && key[0] == '$') {
-          lua_pop(L, 2);
-          throw std::invalid_argument(path + ": keys starting with '$' are reserved, found '" + key + "'");
-        }
-        try {
-          o[key] = toJson(L, -1, path + "." + key, depth + 1);
-        } catch (...) {
-          lua_pop(L, 2);
-          throw;
-        }
-        lua_pop(L, 1);
-      }
-      return o;
-    }
+    case LUA_TTABLE: return tableJson(L, idx, path, depth);
     default:
       throw std::invalid_argument(path + ": a " + std::string(luaL_typename(L, idx)) +
                                   " cannot be part of an outcome (numbers, strings, booleans, "
