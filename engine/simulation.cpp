@@ -274,22 +274,6 @@ class FixedStepStepper final : public PlantStepper {
   Method method_;
 };
 
-/// The per-sample recording: channels appended in this order, rows written by pointer.
-struct Recorder {
-  Recording rec;
-  std::vector<Channel*> ch;
-  void add(const std::string& name, const std::string& unit, int width, size_t rows,
-           std::vector<std::string> units = {}) {
-    rec.addChannel(name, unit, width);
-    Channel& c = rec.channel(name);
-    c.units = std::move(units);
-    c.data.reserve(rows * width);
-  }
-};
-
-void append(Channel& c, const Vec& v) { c.data.insert(c.data.end(), v.data(), v.data() + v.size()); }
-void append(Channel& c, double v) { c.data.push_back(v); }
-
 }  // namespace
 
 namespace {
@@ -379,30 +363,36 @@ class SingularityCrossingWatch {
   Vec qLast_;
 };
 
-/// The loop (one Simbody System and one integrator for the whole run):
-///   for k = 0..N:  t_k = k / rate
-///     measure (q, qd) (+ seeded Gaussian noise), set the controller's Model to it,
-///     tau_cmd,k = controller(t_k, q, qd, desired(t_k), model)
-///     tau_k = clip(tau_cmd,k, -limit, limit); applied over [t_k, t_k+1) (zero-order hold),
-///     or over [t_k+1, t_k+2) with computationDelay
-///     integrate the plant M qdd + C qd + g = tau_applied + tau_friction + J^T F_disturbance
-/// Disturbances are sampled at the control rate: a force acts over [t_k, t_k+1) when
-/// start <= t_k < end.
-SimulationResult simulate(const SystemDescription& plant, Controller& controller,
-                          const SystemDescription& modelDescription, const SimulationOptions& options) {
-  const auto wallStart = std::chrono::steady_clock::now();
-  validate(plant);
-  validate(modelDescription);
-  const int n = dof(plant);
-  const bool plantIsSpring = std::holds_alternative<SpringMassDamper>(plant);
-  if (dof(modelDescription) != n || taskDim(modelDescription) != taskDim(plant) ||
-      std::holds_alternative<SpringMassDamper>(modelDescription) != plantIsSpring)
-    throw std::invalid_argument(cat("simulate: the model '", name(modelDescription), "' (", dof(modelDescription),
-                                    " joints, task dimension ", taskDim(modelDescription),
-                                    ") does not fit the plant '", name(plant), "' (", n,
-                                    " joints, task dimension ", taskDim(plant), ")"));
+namespace {
 
-  // ---- Options ----
+// ---- Validation -----------------------------------------------------------------------------
+
+/// What the loop needs from the options, checked once: sizes, limits, the trajectory's space.
+struct RunPlan {
+  int n = 0, m = 0;          // joints, task dimension
+  long N = 1;                // control periods: samples k = 0..N
+  double rate = 0, h = 0;    // control rate [Hz], period [s]
+  bool spring = false;       // a SpringMassDamper plant (units m, N)
+  bool pose = false;         // a 6-D pose task (orientation rows are rotation vectors)
+  const Trajectory* traj = nullptr;
+  bool jointTraj = false;    // traj is in joint space (q_d) rather than task space (x_d)
+  Vec q0, qd0, limit;        // (n x 1) each
+  std::string qUnit, qdUnit, tauUnit;
+};
+
+void checkModelFits(const SystemDescription& plant, const SystemDescription& model) {
+  validate(plant);
+  validate(model);
+  const bool plantIsSpring = std::holds_alternative<SpringMassDamper>(plant);
+  if (dof(model) != dof(plant) || taskDim(model) != taskDim(plant) ||
+      std::holds_alternative<SpringMassDamper>(model) != plantIsSpring)
+    throw std::invalid_argument(cat("simulate: the model '", name(model), "' (", dof(model), " joints, task dimension ",
+                                    taskDim(model), ") does not fit the plant '", name(plant), "' (", dof(plant),
+                                    " joints, task dimension ", taskDim(plant), ")"));
+}
+
+/// The number N of control periods: the duration rounded to a whole number of periods.
+long controlPeriods(const SimulationOptions& options) {
   requireFinitePositive(options.duration, "duration");
   requireFinitePositive(options.controlRate, "controlRate");
   if (options.integrator != IntegratorKind::ExplicitEuler &&
@@ -412,13 +402,11 @@ SimulationResult simulate(const SystemDescription& plant, Controller& controller
   if (samplesD > 1e8)
     throw std::invalid_argument(cat("simulate: options 'duration' * 'controlRate' = ", samplesD,
                                     " control samples, more than the limit of 1e8"));
-  // The run covers a whole number N of control periods (duration rounded to the period).
-  const long N = std::max(1L, static_cast<long>(samplesD));
-  const double rate = options.controlRate, h = 1.0 / rate;
-  const Vec q0 = options.q0.size() ? options.q0 : Vec::Zero(n);
-  const Vec qd0 = options.qd0.size() ? options.qd0 : Vec::Zero(n);
-  requireVector(q0, n, "q0");
-  requireVector(qd0, n, "qd0");
+  return std::max(1L, static_cast<long>(samplesD));
+}
+
+/// |tau_i| <= limit_i: the option's, else the description's (a link's torqueLimit, the spring's forceLimit).
+Vec torqueLimits(const SystemDescription& plant, const SimulationOptions& options, int n) {
   Vec limit(n);
   if (options.torqueLimit) {
     limit = *options.torqueLimit;
@@ -427,12 +415,17 @@ SimulationResult simulate(const SystemDescription& plant, Controller& controller
     for (int i = 0; i < n; ++i)
       if (std::isnan(limit[i]) || limit[i] <= 0)
         throw std::invalid_argument(cat("simulate: option 'torqueLimit' entry ", i + 1, " must be > 0, got ", limit[i]));
-  } else if (plantIsSpring) {
+  } else if (std::holds_alternative<SpringMassDamper>(plant)) {
     limit[0] = std::get<SpringMassDamper>(plant).forceLimit;
   } else {
     const auto& arm = std::get<ArmDescription>(plant);
     for (int i = 0; i < n; ++i) limit[i] = arm.links[i].torqueLimit;
   }
+  return limit;
+}
+
+/// Noise, disturbances, the integrator's step cap and the divergence bounds.
+void checkPerturbationsAndBounds(const SimulationOptions& options) {
   if (!std::isfinite(options.noise.qStd) || options.noise.qStd < 0)
     throw std::invalid_argument(cat("simulate: option 'noise.qStd' must be finite and >= 0, got ", options.noise.qStd));
   if (!std::isfinite(options.noise.qdStd) || options.noise.qdStd < 0)
@@ -447,265 +440,407 @@ SimulationResult simulate(const SystemDescription& plant, Controller& controller
     throw std::invalid_argument(cat("simulate: option 'maxStepSize' must be finite and >= 0, got ", options.maxStepSize));
   if (!(options.maxJointSpeed > 0)) requireFinitePositive(options.maxJointSpeed, "maxJointSpeed");
   if (!(options.maxJointAngle > 0)) requireFinitePositive(options.maxJointAngle, "maxJointAngle");
-  const int m = taskDim(plant);
-  const Trajectory* traj = options.trajectory.get();
-  const bool jointTraj = traj && traj->space() == TrajectorySpace::Joint;
-  if (traj && traj->dim() != (jointTraj ? n : m))
-    throw std::invalid_argument(cat("simulate: option 'trajectory' (", traj->describe(), ") has dimension ",
-                                    traj->dim(), ", the plant's ", jointTraj ? "joint space" : "task space",
-                                    " has ", jointTraj ? n : m));
-  const bool pose = !plantIsSpring && std::get<ArmDescription>(plant).task == TaskSpace::Pose;
+}
 
-  // ---- Plant, model, integrator ----
-  auto sys = detail::buildSystem(plant, /*plantForces=*/true);
-  Model model(modelDescription);
-  SimTK::State state = sys->system.getDefaultState();
-  for (int i = 0; i < n; ++i) {
-    state.updQ()[i] = q0[i];
-    state.updU()[i] = qd0[i];
+/// Every check of simulate()'s arguments, and what the loop derives from them.
+RunPlan planRun(const SystemDescription& plant, const SystemDescription& model, const SimulationOptions& options) {
+  checkModelFits(plant, model);
+  RunPlan p;
+  p.n = dof(plant);
+  p.m = taskDim(plant);
+  p.spring = std::holds_alternative<SpringMassDamper>(plant);
+  p.N = controlPeriods(options);
+  p.rate = options.controlRate;
+  p.h = 1.0 / p.rate;
+  p.q0 = options.q0.size() ? options.q0 : Vec::Zero(p.n);
+  p.qd0 = options.qd0.size() ? options.qd0 : Vec::Zero(p.n);
+  requireVector(p.q0, p.n, "q0");
+  requireVector(p.qd0, p.n, "qd0");
+  p.limit = torqueLimits(plant, options, p.n);
+  checkPerturbationsAndBounds(options);
+  p.traj = options.trajectory.get();
+  p.jointTraj = p.traj && p.traj->space() == TrajectorySpace::Joint;
+  if (p.traj && p.traj->dim() != (p.jointTraj ? p.n : p.m))
+    throw std::invalid_argument(cat("simulate: option 'trajectory' (", p.traj->describe(), ") has dimension ",
+                                    p.traj->dim(), ", the plant's ", p.jointTraj ? "joint space" : "task space",
+                                    " has ", p.jointTraj ? p.n : p.m));
+  p.pose = !p.spring && std::get<ArmDescription>(plant).task == TaskSpace::Pose;
+  p.qUnit = p.spring ? "m" : "rad";
+  p.qdUnit = p.spring ? "m/s" : "rad/s";
+  p.tauUnit = p.spring ? "N" : "N m";
+  return p;
+}
+
+// ---- Set-up ---------------------------------------------------------------------------------
+
+/// The integrator chosen by the options, started at (q0, qd0).
+std::unique_ptr<PlantStepper> makeStepper(const SimbodySystem& sys, const RunPlan& plan,
+                                          const SimulationOptions& options) {
+  SimTK::State state = sys.system.getDefaultState();
+  for (int i = 0; i < plan.n; ++i) {
+    state.updQ()[i] = plan.q0[i];
+    state.updU()[i] = plan.qd0[i];
   }
-  const IntegratorKind kind = options.integrator;
-  std::unique_ptr<PlantStepper> stepper;
   const double fixedStep = options.maxStepSize > 0 ? options.maxStepSize : kFixedMaxStep;
-  if (kind == IntegratorKind::RungeKutta4)
-    stepper = std::make_unique<FixedStepStepper<RungeKutta4>>(*sys, state, fixedStep);
-  else if (kind == IntegratorKind::RungeKuttaNystrom4)
-    stepper = std::make_unique<FixedStepStepper<RungeKuttaNystrom4>>(*sys, state, fixedStep);
+  if (options.integrator == IntegratorKind::RungeKutta4)
+    return std::make_unique<FixedStepStepper<RungeKutta4>>(sys, state, fixedStep);
+  if (options.integrator == IntegratorKind::RungeKuttaNystrom4)
+    return std::make_unique<FixedStepStepper<RungeKuttaNystrom4>>(sys, state, fixedStep);
+  return std::make_unique<SimbodyIntegratorStepper>(sys, state, options.integrator, options.accuracy, plan.h,
+                                                    options.maxStepSize);
+}
 
-  else
-    stepper = std::make_unique<SimbodyIntegratorStepper>(*sys, state, kind, options.accuracy, h, options.maxStepSize);
+/// One row of the recording: the sample's values, by channel.
+struct Sample {
+  double t;
+  const Vec &q, &qd, &tauCmd, &tau, &x, &xd;
+  const Vec *desired, *desiredRate, *error;  // with a trajectory only
+  double manipulability, condition;
+};
 
-  // ---- Recording ----
-  SimulationResult result;
-  const size_t rows = options.record ? static_cast<size_t>(N + 1) : 0;
-  const std::string qu = plantIsSpring ? "m" : "rad", qdu = plantIsSpring ? "m/s" : "rad/s",
-                    tu = plantIsSpring ? "N" : "N m";
-  std::vector<std::string> xUnits, xdUnits;
-  std::string xu = "m", xdu = "m/s";
-  if (pose) {
-    xUnits = {"m", "m", "m", "rad", "rad", "rad"};
-    xdUnits = {"m/s", "m/s", "m/s", "rad/s", "rad/s", "rad/s"};
-  }
-  Recorder r;
-  if (options.record) {
-    r.add("t", "s", 1, rows);
-    r.add("q", qu, n, rows);
-    r.add("qd", qdu, n, rows);
-    r.add("tau_cmd", tu, n, rows);
-    r.add("tau", tu, n, rows);
-    r.add("x", xu, m, rows, xUnits);
-    r.add("xd", xdu, m, rows, xdUnits);
-    if (traj && jointTraj) {
-      r.add("q_d", qu, n, rows);
-      r.add("qd_d", qdu, n, rows);
-      r.add("e", qu, n, rows);
-    } else if (traj) {
-      r.add("x_d", xu, m, rows, xUnits);
-      r.add("xd_d", xdu, m, rows, xdUnits);
-      r.add("e", xu, m, rows, xUnits);
+/// The per-sample recording: its channels in the order a CSV shows them (t, q, qd, tau_cmd,
+/// tau, x, xd, then q_d/x_d, its rate and e with a trajectory, then manipulability, condition).
+class RunRecorder {
+ public:
+  RunRecorder(const RunPlan& p) {
+    const size_t rows = static_cast<size_t>(p.N + 1);
+    const std::string xu = "m", xdu = "m/s";
+    std::vector<std::string> xUnits, xdUnits;
+    if (p.pose) {
+      xUnits = {"m", "m", "m", "rad", "rad", "rad"};
+      xdUnits = {"m/s", "m/s", "m/s", "rad/s", "rad/s", "rad/s"};
     }
-    r.add("manipulability", "", 1, rows);
-    r.add("condition", "", 1, rows);
-  }
-  auto chan = [&](const char* name) -> Channel* { return options.record ? &r.rec.channel(name) : nullptr; };
-  Channel *cT = chan("t"), *cQ = chan("q"), *cQd = chan("qd"), *cTauCmd = chan("tau_cmd"),
-          *cTau = chan("tau"), *cX = chan("x"), *cXd = chan("xd");
-  Channel *cDes = nullptr, *cDesD = nullptr, *cE = nullptr, *cW = chan("manipulability"),
-          *cCond = chan("condition");
-  if (options.record && traj) {
-    cDes = chan(jointTraj ? "q_d" : "x_d");
-    cDesD = chan(jointTraj ? "qd_d" : "xd_d");
-    cE = chan("e");
+    add("t", "s", 1, rows);
+    add("q", p.qUnit, p.n, rows);
+    add("qd", p.qdUnit, p.n, rows);
+    add("tau_cmd", p.tauUnit, p.n, rows);
+    add("tau", p.tauUnit, p.n, rows);
+    add("x", xu, p.m, rows, xUnits);
+    add("xd", xdu, p.m, rows, xdUnits);
+    if (p.traj && p.jointTraj) {
+      add("q_d", p.qUnit, p.n, rows);
+      add("qd_d", p.qdUnit, p.n, rows);
+      add("e", p.qUnit, p.n, rows);
+    } else if (p.traj) {
+      add("x_d", xu, p.m, rows, xUnits);
+      add("xd_d", xdu, p.m, rows, xdUnits);
+      add("e", xu, p.m, rows, xUnits);
+    }
+    add("manipulability", "", 1, rows);
+    add("condition", "", 1, rows);
+    for (const Channel& c : rec_.channels()) ch_.push_back(&rec_.channel(c.name));
   }
 
-  // ---- Loop state ----
-  std::mt19937_64 rng(options.noise.seed);
-  std::normal_distribution<double> normal(0.0, 1.0);
-  const bool noisy = options.noise.qStd > 0 || options.noise.qdStd > 0;
-  Vec q(n), qd(n), qMeas(n), qdMeas(n), tauSat(n), tauApplied = Vec::Zero(n), tauDelayed = Vec::Zero(n);
-  SimTK::Vector heldTorque(n, 0.0);
-  Desired desired;
-  std::vector<Event> events;
-  int saturated = 0;
-  double firstSat = 0, lastSat = 0;
-  std::vector<int> saturatedJoints(n, 0);
-  double peak = 0, effort = 0;
-  Vec lastError;
-  SingularityCrossingWatch crossings;
-  const bool squareTask = m == n && !plantIsSpring;
-  controller.reset();
-
-  auto taskError = [&](const Vec& xDesired) -> Vec {
-    // x_d - x; for a Pose the orientation rows are orientationError(R_d, R).
-    Vec e = xDesired - detail::taskPosition(*sys, stepper->state());
-    if (pose) {
-      const Mat3 Rd = detail::rotationFromVector(xDesired.tail<3>());
-      e.tail<3>() = orientationError(Rd, detail::endEffectorOrientation(*sys, stepper->state()));
+  void append(const Sample& s) {
+    size_t i = 0;
+    put(i++, s.t);
+    for (const Vec* v : {&s.q, &s.qd, &s.tauCmd, &s.tau, &s.x, &s.xd}) put(i++, *v);
+    if (s.desired) {
+      put(i++, *s.desired);
+      put(i++, *s.desiredRate);
+      put(i++, *s.error);
     }
-    return e;
-  };
+    put(i++, s.manipulability);
+    put(i++, s.condition);
+  }
 
-  long k = 0;
-  for (;; ++k) {
-    const double t = static_cast<double>(k) / rate;  // sample times k / rate do not drift
-    const SimTK::State& s = stepper->state();
-    OSCLAB_DEMAND(s.getSystemStage() >= SimTK::Stage::Velocity);
-    for (int i = 0; i < n; ++i) {
-      q[i] = s.getQ()[i];
-      qd[i] = s.getU()[i];
-    }
-    result.endTime = t;
+  Recording take() { return std::move(rec_); }
 
-    // Divergence: a result, not an exception.
-    std::string why;
-    for (int i = 0; i < n && why.empty(); ++i) {
-      if (!std::isfinite(q[i]) || !std::isfinite(qd[i]))
-        why = cat("the state turned non-finite (q", i + 1, " = ", num(q[i]), ", qd", i + 1, " = ", num(qd[i]),
-                  ") at ", atTime(t));
-      else if (std::abs(qd[i]) > options.maxJointSpeed)
-        why = cat("qd", i + 1, " = ", num(qd[i]), " ", qdu, " exceeds ", num(options.maxJointSpeed), " at ", atTime(t));
-      else if (std::abs(q[i]) > options.maxJointAngle)
-        why = cat("q", i + 1, " = ", num(q[i]), " ", qu, " exceeds ", num(options.maxJointAngle), " at ", atTime(t));
-    }
-    if (!why.empty()) {
-      result.status = RunStatus::Diverged;
-      result.reason = why;
-      break;
-    }
+ private:
+  void add(const std::string& name, const std::string& unit, int width, size_t rows,
+           std::vector<std::string> units = {}) {
+    rec_.addChannel(name, unit, width);
+    Channel& c = rec_.channel(name);
+    c.units = std::move(units);
+    c.data.reserve(rows * width);
+  }
+  void put(size_t i, const Vec& v) { ch_[i]->data.insert(ch_[i]->data.end(), v.data(), v.data() + v.size()); }
+  void put(size_t i, double v) { ch_[i]->data.push_back(v); }
 
-    // The controller's measurement.
+  Recording rec_;
+  std::vector<Channel*> ch_;  // rec_'s channels, in the order append() writes them
+};
+
+// ---- The loop's steps -----------------------------------------------------------------------
+
+/// Why the run cannot go on at sample time t (a non-finite state, or one past the bounds), or "".
+std::string divergence(const Vec& q, const Vec& qd, double t, const SimulationOptions& options, const RunPlan& p) {
+  for (int i = 0; i < p.n; ++i) {
+    if (!std::isfinite(q[i]) || !std::isfinite(qd[i]))
+      return cat("the state turned non-finite (q", i + 1, " = ", num(q[i]), ", qd", i + 1, " = ", num(qd[i]),
+                 ") at ", atTime(t));
+    if (std::abs(qd[i]) > options.maxJointSpeed)
+      return cat("qd", i + 1, " = ", num(qd[i]), " ", p.qdUnit, " exceeds ", num(options.maxJointSpeed), " at ",
+                 atTime(t));
+    if (std::abs(q[i]) > options.maxJointAngle)
+      return cat("q", i + 1, " = ", num(q[i]), " ", p.qUnit, " exceeds ", num(options.maxJointAngle), " at ", atTime(t));
+  }
+  return {};
+}
+
+/// The controller's measurement: (q, qd) + seeded Gaussian noise (all of q's draws, then qd's).
+class Sensor {
+ public:
+  explicit Sensor(const SensorNoise& noise) : noise_(noise), rng_(noise.seed) {}
+  void measure(const Vec& q, const Vec& qd, Vec& qMeas, Vec& qdMeas) {
     qMeas = q;
     qdMeas = qd;
-    if (noisy) {
-      for (int i = 0; i < n; ++i) qMeas[i] += options.noise.qStd * normal(rng);
-      for (int i = 0; i < n; ++i) qdMeas[i] += options.noise.qdStd * normal(rng);
-    }
-    model.setState(qMeas, qdMeas);
-    if (traj) {
-      const TrajectoryPoint p = traj->at(t);
-      if (jointTraj) {
-        desired.q = p.position;
-        desired.qd = p.velocity;
-        desired.qdd = p.acceleration;
-      } else {
-        desired.x = p.position;
-        desired.xd = p.velocity;
-        desired.xdd = p.acceleration;
-      }
-    }
-    ControlContext ctx{t, qMeas, qdMeas, desired, model, events, h};
-    Vec tauCmd;
-    try {
-      tauCmd = controller.torque(ctx);
-    } catch (const std::exception& e) {
-      throw std::runtime_error(atTime(t) + ": " + e.what());
-    }
-    if (tauCmd.size() != n)
-      throw std::runtime_error(cat("controller '", controller.name(), "' returned ", tauCmd.size(),
-                                   " torques at ", atTime(t), ", expected ", n));
-    for (int i = 0; i < n; ++i)
-      if (!std::isfinite(tauCmd[i]))
-        throw std::runtime_error(cat("controller '", controller.name(), "' returned a non-finite torque (tau", i + 1,
-                                     " = ", num(tauCmd[i]), ") at ", atTime(t)));
-
-    // Saturation.
-    bool clipped = false;
-    for (int i = 0; i < n; ++i) {
-      tauSat[i] = std::clamp(tauCmd[i], -limit[i], limit[i]);
-      if (tauSat[i] != tauCmd[i]) {
-        clipped = true;
-        ++saturatedJoints[i];
-      }
-    }
-    if (clipped) {
-      if (saturated == 0) firstSat = t;
-      lastSat = t;
-      ++saturated;
-    }
-    if (options.computationDelay) {
-      tauApplied = tauDelayed;  // computed at the previous sample
-      tauDelayed = tauSat;
-    } else {
-      tauApplied = tauSat;
-    }
-
-    // Recording.
-    const bool last = k == N;
-    if (!last) {
-      const double sq = tauApplied.squaredNorm();
-      effort += sq * h;
-    }
-    peak = std::max(peak, tauApplied.cwiseAbs().maxCoeff());
-    if (traj && (options.record || last))
-      lastError = jointTraj ? Vec(desired.q - q) : taskError(desired.x);
-    if (options.record) {
-      append(*cT, t);
-      append(*cQ, q);
-      append(*cQd, qd);
-      append(*cTauCmd, tauCmd);
-      append(*cTau, tauApplied);
-      append(*cX, detail::taskPosition(*sys, s));
-      append(*cXd, detail::taskVelocity(*sys, s));
-      if (traj) {
-        append(*cDes, jointTraj ? desired.q : desired.x);
-        append(*cDesD, jointTraj ? desired.qd : desired.xd);
-        append(*cE, lastError);
-      }
-    }
-    if (options.record || squareTask) {
-      const Mat J = detail::jacobian(*sys, s);
-      if (squareTask) crossings.observe(t, J, q, events);
-      if (options.record) {
-        const auto cond = detail::conditioning(J);
-        append(*cW, cond.manipulability);
-        append(*cCond, cond.condition);
-      }
-    }
-    if (last) break;
-
-    // Hold the torque (and the disturbance) over [t_k, t_k+1).
-    SimTK::State& in = stepper->inputs();
-    for (int i = 0; i < n; ++i) heldTorque[i] = tauApplied[i];
-    sys->held.setAllMobilityForces(in, heldTorque);
-    sys->held.clearAllBodyForces(in);
-    for (const Disturbance& d : options.disturbances)
-      if (d.start <= t && t < d.end)
-        sys->held.addForceToBodyPoint(in, sys->lastBody(), sys->endEffector, detail::toSimTK(d.force));
-
-    const double tNext = static_cast<double>(k + 1) / rate;
-    const std::string failure = stepper->advance(t, tNext);
-    if (!failure.empty()) {
-      result.status = RunStatus::Diverged;
-      result.reason = failure;
-      break;
-    }
+    if (noise_.qStd <= 0 && noise_.qdStd <= 0) return;
+    for (int i = 0; i < q.size(); ++i) qMeas[i] += noise_.qStd * normal_(rng_);
+    for (int i = 0; i < qd.size(); ++i) qdMeas[i] += noise_.qdStd * normal_(rng_);
   }
 
-  // ---- Result ----
-  if (saturated > 0) {
-    std::string joints;
-    for (int i = 0; i < n; ++i)
-      if (saturatedJoints[i]) joints += cat(joints.empty() ? "" : ", ", i + 1);
-    events.push_back(Event{firstSat, "saturation",
-                           cat("torque clipped at ", saturated, " samples between t = ", num(firstSat),
-                               " s and t = ", num(lastSat), " s (joint", joints.find(',') == std::string::npos ? " " : "s ",
-                               joints, ")")});
-  }
-  result.events = std::move(events);
-  result.saturatedSamples = saturated;
-  result.finalQ = q;
-  result.finalQd = qd;
-  if (options.record) {
-    result.recording = std::move(r.rec);
-    result.metrics = computeMetrics(result.recording);
+ private:
+  SensorNoise noise_;
+  std::mt19937_64 rng_;
+  std::normal_distribution<double> normal_{0.0, 1.0};
+};
+
+/// The trajectory's point at t into the joint-space or the task-space fields of `desired`.
+void setDesired(const RunPlan& p, double t, Desired& desired) {
+  if (!p.traj) return;
+  const TrajectoryPoint point = p.traj->at(t);
+  if (p.jointTraj) {
+    desired.q = point.position;
+    desired.qd = point.velocity;
+    desired.qdd = point.acceleration;
   } else {
-    result.metrics.peakTorque = peak;
-    result.metrics.torqueEffort = effort;
-    if (lastError.size()) result.metrics.finalError = lastError.norm();
+    desired.x = point.position;
+    desired.xd = point.velocity;
+    desired.xdd = point.acceleration;
   }
-  result.integrator = integratorName(kind);
-  result.wallSeconds =
-      std::chrono::duration<double>(std::chrono::steady_clock::now() - wallStart).count();
+}
+
+/// tau_cmd = controller(ctx), checked: n finite torques. What the controller throws gets the time.
+Vec commandedTorque(Controller& controller, const ControlContext& ctx, int n) {
+  Vec tauCmd;
+  try {
+    tauCmd = controller.torque(ctx);
+  } catch (const std::exception& e) {
+    throw std::runtime_error(atTime(ctx.t) + ": " + e.what());
+  }
+  if (tauCmd.size() != n)
+    throw std::runtime_error(cat("controller '", controller.name(), "' returned ", tauCmd.size(), " torques at ",
+                                 atTime(ctx.t), ", expected ", n));
+  for (int i = 0; i < n; ++i)
+    if (!std::isfinite(tauCmd[i]))
+      throw std::runtime_error(cat("controller '", controller.name(), "' returned a non-finite torque (tau", i + 1,
+                                   " = ", num(tauCmd[i]), ") at ", atTime(ctx.t)));
+  return tauCmd;
+}
+
+/// tau = clip(tau_cmd, -limit, limit), counting the samples and joints clipped for the
+/// "saturation" event.
+class Saturation {
+ public:
+  explicit Saturation(const Vec& limit) : limit_(limit), joints_(limit.size(), 0) {}
+
+  void clip(double t, const Vec& tauCmd, Vec& tau) {
+    bool clipped = false;
+    for (int i = 0; i < limit_.size(); ++i) {
+      tau[i] = std::clamp(tauCmd[i], -limit_[i], limit_[i]);
+      if (tau[i] != tauCmd[i]) {
+        clipped = true;
+        ++joints_[i];
+      }
+    }
+    if (!clipped) return;
+    if (samples_ == 0) first_ = t;
+    last_ = t;
+    ++samples_;
+  }
+
+  int samples() const { return samples_; }
+
+  /// The one event summing up the clipping, if there was any.
+  void report(std::vector<Event>& events) const {
+    if (samples_ == 0) return;
+    std::string joints;
+    for (size_t i = 0; i < joints_.size(); ++i)
+      if (joints_[i]) joints += cat(joints.empty() ? "" : ", ", i + 1);
+    events.push_back(Event{first_, "saturation",
+                           cat("torque clipped at ", samples_, " samples between t = ", num(first_), " s and t = ",
+                               num(last_), " s (joint", joints.find(',') == std::string::npos ? " " : "s ", joints,
+                               ")")});
+  }
+
+ private:
+  Vec limit_;
+  std::vector<int> joints_;  // samples at which joint i was clipped
+  int samples_ = 0;
+  double first_ = 0, last_ = 0;
+};
+
+/// The task error x_d - x at the stepper's state; for a Pose the orientation rows are
+/// orientationError(R_d, R) = log(R_d R^T).
+Vec taskError(const SimbodySystem& sys, const SimTK::State& s, const Vec& xDesired, bool pose) {
+  Vec e = xDesired - detail::taskPosition(sys, s);
+  if (pose) {
+    const Mat3 Rd = detail::rotationFromVector(xDesired.tail<3>());
+    e.tail<3>() = orientationError(Rd, detail::endEffectorOrientation(sys, s));
+  }
+  return e;
+}
+
+/// Holds tau (and each disturbance F acting at t, applied at the end effector) over [t_k, t_k+1).
+void holdInputs(SimbodySystem& sys, PlantStepper& stepper, const Vec& tau, double t,
+                const std::vector<Disturbance>& disturbances, SimTK::Vector& heldTorque) {
+  SimTK::State& in = stepper.inputs();
+  for (int i = 0; i < tau.size(); ++i) heldTorque[i] = tau[i];
+  sys.held.setAllMobilityForces(in, heldTorque);
+  sys.held.clearAllBodyForces(in);
+  for (const Disturbance& d : disturbances)
+    if (d.start <= t && t < d.end)
+      sys.held.addForceToBodyPoint(in, sys.lastBody(), sys.endEffector, detail::toSimTK(d.force));
+}
+
+/// What a run without a recording still reports: peak |tau|, sum |tau|^2 h, the last error.
+struct RunningMetrics {
+  double peak = 0, effort = 0;
+  Vec lastError;
+};
+
+/// One sampled run: the plant, the controller's model, and the state the loop carries from one
+/// sample to the next.
+class SampledRun {
+ public:
+  SampledRun(const SystemDescription& plant, const SystemDescription& modelDescription, Controller& controller,
+             const SimulationOptions& options, const RunPlan& plan)
+      : options_(options), p_(plan), sys_(detail::buildSystem(plant, /*plantForces=*/true)),
+        model_(modelDescription), controller_(controller), stepper_(makeStepper(*sys_, plan, options)),
+        sensor_(options.noise), saturation_(plan.limit), q_(plan.n), qd_(plan.n), qMeas_(plan.n),
+        qdMeas_(plan.n), tau_(plan.n), tauApplied_(Vec::Zero(plan.n)), tauDelayed_(Vec::Zero(plan.n)), heldTorque_(plan.n, 0.0) {
+    if (options.record) recorder_.emplace(plan);
+  }
+
+  /// for k = 0..N: read the state, stop if it diverged, control, record, hold, integrate.
+  SimulationResult run() {
+    SimulationResult result;
+    controller_.reset();
+    for (long k = 0;; ++k) {
+      const double t = static_cast<double>(k) / p_.rate;  // sample times k / rate do not drift
+      readState();
+      result.endTime = t;
+      if (std::string why = divergence(q_, qd_, t, options_, p_); !why.empty()) {
+        result.status = RunStatus::Diverged;
+        result.reason = why;
+        break;
+      }
+      const Vec tauCmd = control(t);
+      const bool last = k == p_.N;
+      record(t, tauCmd, last);
+      if (last) break;
+      holdInputs(*sys_, *stepper_, tauApplied_, t, options_.disturbances, heldTorque_);
+      if (std::string failure = stepper_->advance(t, static_cast<double>(k + 1) / p_.rate); !failure.empty()) {
+        result.status = RunStatus::Diverged;
+        result.reason = failure;
+        break;
+      }
+    }
+    finish(result);
+    return result;
+  }
+
+ private:
+  void readState() {
+    const SimTK::State& s = stepper_->state();
+    OSCLAB_DEMAND(s.getSystemStage() >= SimTK::Stage::Velocity);
+    for (int i = 0; i < p_.n; ++i) {
+      q_[i] = s.getQ()[i];
+      qd_[i] = s.getU()[i];
+    }
+  }
+
+  /// tau_cmd,k = controller(t_k, measured q, qd, desired(t_k), model); tau_k its clipped value,
+  /// applied now or (computationDelay) from the next sample. Returns tau_cmd,k.
+  Vec control(double t) {
+    sensor_.measure(q_, qd_, qMeas_, qdMeas_);
+    model_.setState(qMeas_, qdMeas_);
+    setDesired(p_, t, desired_);
+    ControlContext ctx{t, qMeas_, qdMeas_, desired_, model_, events_, p_.h};
+    Vec tauCmd = commandedTorque(controller_, ctx, p_.n);
+    saturation_.clip(t, tauCmd, tau_);
+    if (options_.computationDelay) {
+      tauApplied_ = tauDelayed_;  // computed at the previous sample
+      tauDelayed_ = tau_;
+    } else {
+      tauApplied_ = tau_;
+    }
+    return tauCmd;
+  }
+
+  /// The sample's metrics, its row of the recording, and the singularity watch (square tasks).
+  void record(double t, const Vec& tauCmd, bool last) {
+    const SimTK::State& s = stepper_->state();
+    if (!last) metrics_.effort += tauApplied_.squaredNorm() * p_.h;
+    metrics_.peak = std::max(metrics_.peak, tauApplied_.cwiseAbs().maxCoeff());
+    if (p_.traj && (recorder_ || last))
+      metrics_.lastError = p_.jointTraj ? Vec(desired_.q - q_) : taskError(*sys_, s, desired_.x, p_.pose);
+    const bool squareTask = p_.m == p_.n && !p_.spring;
+    if (!recorder_ && !squareTask) return;
+    const Mat J = detail::jacobian(*sys_, s);
+    if (squareTask) crossings_.observe(t, J, q_, events_);
+    if (!recorder_) return;
+    const auto cond = detail::conditioning(J);
+    const Vec x = detail::taskPosition(*sys_, s), xd = detail::taskVelocity(*sys_, s);
+    const bool joint = p_.jointTraj;
+    recorder_->append(Sample{t, q_, qd_, tauCmd, tauApplied_, x, xd, p_.traj ? (joint ? &desired_.q : &desired_.x) : nullptr,
+                             p_.traj ? (joint ? &desired_.qd : &desired_.xd) : nullptr,
+                             p_.traj ? &metrics_.lastError : nullptr, cond.manipulability, cond.condition});
+  }
+
+  void finish(SimulationResult& result) {
+    saturation_.report(events_);
+    result.events = std::move(events_);
+    result.saturatedSamples = saturation_.samples();
+    result.finalQ = q_;
+    result.finalQd = qd_;
+    if (recorder_) {
+      result.recording = recorder_->take();
+      result.metrics = computeMetrics(result.recording);
+    } else {
+      result.metrics.peakTorque = metrics_.peak;
+      result.metrics.torqueEffort = metrics_.effort;
+      if (metrics_.lastError.size()) result.metrics.finalError = metrics_.lastError.norm();
+    }
+    result.integrator = integratorName(options_.integrator);
+  }
+
+  const SimulationOptions& options_;
+  const RunPlan& p_;
+  std::unique_ptr<SimbodySystem> sys_;
+  Model model_;
+  Controller& controller_;
+  std::unique_ptr<PlantStepper> stepper_;
+  std::optional<RunRecorder> recorder_;
+  Sensor sensor_;
+  Saturation saturation_;
+  SingularityCrossingWatch crossings_;
+  Desired desired_;
+  std::vector<Event> events_;
+  RunningMetrics metrics_;
+  Vec q_, qd_, qMeas_, qdMeas_, tau_, tauApplied_, tauDelayed_;  // (n x 1) each
+  SimTK::Vector heldTorque_;  // tauApplied_ as Simbody's held mobility forces
+};
+
+}  // namespace
+
+/// The loop (one Simbody System and one integrator for the whole run):
+///   for k = 0..N:  t_k = k / rate
+///     measure (q, qd) (+ seeded Gaussian noise), set the controller's Model to it,
+///     tau_cmd,k = controller(t_k, q, qd, desired(t_k), model)
+///     tau_k = clip(tau_cmd,k, -limit, limit); applied over [t_k, t_k+1) (zero-order hold),
+///     or over [t_k+1, t_k+2) with computationDelay
+///     integrate the plant M qdd + C qd + g = tau_applied + tau_friction + J^T F_disturbance
+/// Disturbances are sampled at the control rate: a force acts over [t_k, t_k+1) when
+/// start <= t_k < end.
+SimulationResult simulate(const SystemDescription& plant, Controller& controller,
+                          const SystemDescription& modelDescription, const SimulationOptions& options) {
+  const auto wallStart = std::chrono::steady_clock::now();
+  const RunPlan plan = planRun(plant, modelDescription, options);
+  SampledRun run(plant, modelDescription, controller, options, plan);
+  SimulationResult result = run.run();
+  result.wallSeconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - wallStart).count();
   return result;
 }
 
