@@ -220,9 +220,10 @@ urdf::JointConstSharedPtr nextJoint(const urdf::Link& link, const std::string& s
   return link.child_joints.front();
 }
 
-}  // namespace
-
-ArmDescription parseUrdf(const std::string& xml, const std::string& source, const UrdfOptions& options) {
+/// The URDF model of `xml`, after checking its markup and XML (so the error names the line) and
+/// that it is a tree (urdfdom keeps the last of several parents of a link without a word).
+urdf::ModelInterfaceSharedPtr readUrdfModel(const std::string& xml, const std::string& source,
+                                            const UrdfOptions& options) {
   checkMarkup(xml, source);
   {
     TiXmlDocument xmlDocument;
@@ -238,7 +239,6 @@ ArmDescription parseUrdf(const std::string& xml, const std::string& source, cons
       throw std::invalid_argument(cat(source, ": not a valid URDF: ",
                                       log.errors().empty() ? "urdfdom could not parse it" : log.errors()));
   }
-  // urdfdom keeps the last of several parents of a link: find closed loops here.
   std::map<std::string, std::string> parentJoint;  // child link -> the first joint found for it
   for (const auto& [jointName, joint] : model->joints_) {
     auto [it, inserted] = parentJoint.emplace(joint->child_link_name, jointName);
@@ -250,53 +250,60 @@ ArmDescription parseUrdf(const std::string& xml, const std::string& source, cons
   if (!options.endEffectorLink.empty() && !model->getLink(options.endEffectorLink))
     throw std::invalid_argument(cat(source, ": end effector link '", options.endEffectorLink,
                                     "' is not a link of the robot '", model->getName(), "'"));
+  return model;
+}
 
-  ArmDescription arm;
-  arm.name = options.name.empty() ? model->getName() : options.name;
-  arm.gravity = options.gravity;
-  arm.task = options.task;
+/// The moving link that a revolute or continuous joint starts, placed at `place` (the joint's
+/// frame in the previous moving link's frame); its mass is filled in once the chain has passed it.
+Link movingLink(const urdf::Joint& joint, const urdf::Link& child, const Transform& place, const std::string& where) {
+  Link l;
+  l.name = child.name;
+  l.parentOffset = place.p;
+  l.parentRotation = place.R;
+  l.axis = Vec3(joint.axis.x, joint.axis.y, joint.axis.z);
+  if (l.axis.norm() == 0) throw std::invalid_argument(where + ": the axis is zero");
+  if (joint.limits) {
+    if (joint.type == urdf::Joint::REVOLUTE) {
+      l.lowerLimit = joint.limits->lower;
+      l.upperLimit = joint.limits->upper;
+    }
+    l.torqueLimit = limitOrInfinity(joint.limits->effort);
+    l.velocityLimit = limitOrInfinity(joint.limits->velocity);
+  }
+  if (joint.dynamics) {
+    l.damping = joint.dynamics->damping;
+    l.coulombFriction = joint.dynamics->friction;
+  }
+  return l;
+}
 
-  // Walk the chain from the root. `fixed` is the frame of the current URDF link in the frame of
-  // the last moving link (or of the base, before the first joint); `body` gathers the mass of
-  // the current moving link and the links fixed to it.
-  urdf::LinkConstSharedPtr link = model->getRoot();
+void setMass(Link& link, const MassProperties& body) {
+  link.mass = body.mass;
+  link.com = body.com;
+  link.inertia = body.inertia;
+}
+
+/// Walks the chain from the root into arm.links. `fixed` is the frame of the current URDF link
+/// in the frame of the last moving link (or of the base, before the first joint); `body` gathers
+/// the mass of the current moving link and the links fixed to it. Returns the last link's frame
+/// in the last moving link's (its origin is the end effector).
+Transform walkChain(const urdf::ModelInterface& model, const std::string& source, const UrdfOptions& options,
+                    ArmDescription& arm) {
+  urdf::LinkConstSharedPtr link = model.getRoot();
   Transform fixed;
   MassProperties body;
   std::string lastLinkName = link->name;
   while (urdf::JointConstSharedPtr joint = nextJoint(*link, source, options.endEffectorLink)) {
     const std::string where = cat(source, ": joint '", joint->name, "'");
     const Transform origin = toTransform(joint->parent_to_joint_origin_transform);
-    urdf::LinkConstSharedPtr child = model->getLink(joint->child_link_name);
+    urdf::LinkConstSharedPtr child = model.getLink(joint->child_link_name);
     OSCLAB_DEMAND(child != nullptr);  // urdfdom has checked that the tree is complete
     if (joint->type == urdf::Joint::FIXED) {
       fixed = fixed * origin;
       if (!arm.links.empty()) body = combine(body, transformed(massProperties(*child), fixed));
     } else if (joint->type == urdf::Joint::REVOLUTE || joint->type == urdf::Joint::CONTINUOUS) {
-      if (!arm.links.empty()) {
-        arm.links.back().mass = body.mass;
-        arm.links.back().com = body.com;
-        arm.links.back().inertia = body.inertia;
-      }
-      const Transform place = fixed * origin;
-      Link l;
-      l.name = child->name;
-      l.parentOffset = place.p;
-      l.parentRotation = place.R;
-      l.axis = Vec3(joint->axis.x, joint->axis.y, joint->axis.z);
-      if (l.axis.norm() == 0) throw std::invalid_argument(where + ": the axis is zero");
-      if (joint->limits) {
-        if (joint->type == urdf::Joint::REVOLUTE) {
-          l.lowerLimit = joint->limits->lower;
-          l.upperLimit = joint->limits->upper;
-        }
-        l.torqueLimit = limitOrInfinity(joint->limits->effort);
-        l.velocityLimit = limitOrInfinity(joint->limits->velocity);
-      }
-      if (joint->dynamics) {
-        l.damping = joint->dynamics->damping;
-        l.coulombFriction = joint->dynamics->friction;
-      }
-      arm.links.push_back(l);
+      if (!arm.links.empty()) setMass(arm.links.back(), body);
+      arm.links.push_back(movingLink(*joint, *child, fixed * origin, where));
       fixed = Transform();
       body = massProperties(*child);
     } else {
@@ -308,11 +315,20 @@ ArmDescription parseUrdf(const std::string& xml, const std::string& source, cons
   }
   if (arm.links.empty())
     throw std::invalid_argument(cat(source, ": no revolute or continuous joint between the root link '",
-                                    model->getRoot()->name, "' and '", lastLinkName, "': nothing moves"));
-  arm.links.back().mass = body.mass;
-  arm.links.back().com = body.com;
-  arm.links.back().inertia = body.inertia;
-  arm.endEffector = fixed.p;  // the origin of the last link of the chain (or of the named one)
+                                    model.getRoot()->name, "' and '", lastLinkName, "': nothing moves"));
+  setMass(arm.links.back(), body);
+  return fixed;
+}
+
+}  // namespace
+
+ArmDescription parseUrdf(const std::string& xml, const std::string& source, const UrdfOptions& options) {
+  const urdf::ModelInterfaceSharedPtr model = readUrdfModel(xml, source, options);
+  ArmDescription arm;
+  arm.name = options.name.empty() ? model->getName() : options.name;
+  arm.gravity = options.gravity;
+  arm.task = options.task;
+  arm.endEffector = walkChain(*model, source, options, arm).p;  // the origin of the chain's last link (or the named one)
   for (int i = 0; i < arm.dof(); ++i)
     arm.links[i].length = (i + 1 < arm.dof() ? arm.links[i + 1].parentOffset : arm.endEffector).norm();
   arm.poses["zero"] = Vec::Zero(arm.dof());
