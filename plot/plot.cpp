@@ -187,38 +187,69 @@ const char* const kEmptyPanel[2] = {
     "set yrange [-1:1]\nset label 2 'no finite value to draw (not a number, or beyond 1e300)' at graph 0.5, graph 0.5 center\n",
     "set yrange [0.1:10]\nset label 2 'no finite value to draw (not a number, or beyond 1e300)' at graph 0.5, graph 0.5 center\n"};
 
-}  // namespace
+/// The channels of one unit: they share panels (one per component).
+struct Group {
+  std::string unit;
+  std::vector<int> channels;  // indices into spec.channels
+  int width = 0;
+};
 
-PlotResult plotTimeSeries(const TimeSeriesSpec& spec, const Output& output,
-                          const GnuplotSettings& settings) {
-  const std::string what = "time-series plot";
+/// One panel: a component of a group's channels.
+struct Panel {
+  const Group* group;
+  int component;  // 1-based
+};
+
+/// A time-series plot laid out: its runs, the channels grouped by unit, the panels, and where
+/// each channel's columns start in a run's data file.
+struct TimeSeriesLayout {
+  const TimeSeriesSpec& spec;
   std::vector<const Run*> runs;
-  for (const Run& r : spec.runs) runs.push_back(&r);
-  requireRuns(runs, what);
-  if (spec.channels.empty()) throw PlotError(cat(what, ": no channels given"));
-  for (int c : spec.components)
-    if (c < 1) throw PlotError(cat(what, ": components are 1-based, got ", c));
-
-  // Channel shapes from the first run; every run must agree.
-  struct Group {
-    std::string unit;
-    std::vector<int> channels;  // indices into spec.channels
-    int width = 0;
-  };
   std::vector<Group> groups;
-  std::vector<int> widths;
+  std::vector<int> widths;       // per channel, from the first run
+  std::vector<int> firstColumn;  // per channel: its first column in a run's data file (1: x)
+  int maxWidth = 0;
+  bool manyRuns = false;
+  std::vector<Panel> panels;
+
+  /// The line type of channel ci in run r (the reference curves' is styleIndex(runs, 0)).
+  int styleIndex(size_t run, size_t ci) const { return static_cast<int>(run * spec.channels.size() + ci + 1); }
+
+  /// Several runs: the run's label (and the channel's name if there are several); one: the channel's.
+  std::string legendTitle(size_t r, int ci, const std::string& compSuffix) const {
+    const std::string& name = spec.channels[ci];
+    return !manyRuns ? name + compSuffix
+           : spec.channels.size() == 1 ? runs[r]->label
+                                       : runs[r]->label + ": " + name + compSuffix;
+  }
+
+  /// A panel's unit: its component's own where a channel has one per component (a pose's rows
+  /// are m, m, m, rad, rad, rad), else the group's.
+  std::string panelUnit(const Panel& panel, const std::string& what) const {
+    for (int ci : panel.group->channels) {
+      const Channel& c = requireChannel(*runs[0], spec.channels[ci], what);
+      if (static_cast<int>(c.units.size()) >= panel.component) return c.units[panel.component - 1];
+    }
+    return panel.group->unit;
+  }
+};
+
+/// The channels grouped by unit, with their widths from the first run; every run must have
+/// the same shapes, and the components asked for must exist.
+void groupChannels(TimeSeriesLayout& L, const std::string& what) {
+  const TimeSeriesSpec& spec = L.spec;
   for (size_t ci = 0; ci < spec.channels.size(); ++ci) {
-    const Channel& c = requireChannel(*runs[0], spec.channels[ci], what);
-    widths.push_back(c.width);
-    auto g = std::find_if(groups.begin(), groups.end(), [&](const Group& g) { return g.unit == c.unit; });
-    if (g == groups.end()) {
-      groups.push_back({c.unit, {}, 0});
-      g = groups.end() - 1;
+    const Channel& c = requireChannel(*L.runs[0], spec.channels[ci], what);
+    L.widths.push_back(c.width);
+    auto g = std::find_if(L.groups.begin(), L.groups.end(), [&](const Group& g) { return g.unit == c.unit; });
+    if (g == L.groups.end()) {
+      L.groups.push_back({c.unit, {}, 0});
+      g = L.groups.end() - 1;
     }
     g->channels.push_back(static_cast<int>(ci));
     g->width = std::max(g->width, c.width);
   }
-  for (const Run* r : runs) {
+  for (const Run* r : L.runs) {
     const Channel& x = requireChannel(*r, spec.x, what);
     if (x.width != 1)
       throw PlotError(cat(what, ": abscissa channel '", spec.x, "' has ", x.width,
@@ -226,37 +257,67 @@ PlotResult plotTimeSeries(const TimeSeriesSpec& spec, const Output& output,
     requireRows(*r, what);
     for (size_t ci = 0; ci < spec.channels.size(); ++ci) {
       const Channel& c = requireChannel(*r, spec.channels[ci], what);
-      if (c.width != widths[ci])
+      if (c.width != L.widths[ci])
         throw PlotError(cat(what, ": channel '", c.name, "' has ", c.width, " components in run '",
-                            r->label, "' but ", widths[ci], " in run '", runs[0]->label, "'"));
+                            r->label, "' but ", L.widths[ci], " in run '", L.runs[0]->label, "'"));
     }
   }
-  int maxWidth = *std::max_element(widths.begin(), widths.end());
+  L.maxWidth = *std::max_element(L.widths.begin(), L.widths.end());
   for (int c : spec.components)
-    if (c > maxWidth)
+    if (c > L.maxWidth)
       throw PlotError(cat(what, ": component ", c, " asked for, but the widest channel has ",
-                          maxWidth));
+                          L.maxWidth));
+}
 
-  for (const ReferenceCurve& ref : spec.references) {
+/// A reference curve is drawn in the first group's panels: at most that many components, each
+/// with as many values as abscissae.
+void checkReferences(const TimeSeriesLayout& L, const std::string& what) {
+  const Group& first = L.groups[0];
+  for (const ReferenceCurve& ref : L.spec.references) {
     if (ref.y.empty() || ref.t.empty()) throw PlotError(cat(what, ": reference '", ref.label, "' has no values"));
-    if (static_cast<int>(ref.y.size()) > groups[0].width)
+    if (static_cast<int>(ref.y.size()) > first.width)
       throw PlotError(cat(what, ": reference '", ref.label, "' has ", ref.y.size(), " components, but the panels of '",
-                          spec.channels[groups[0].channels[0]], "' have ", groups[0].width));
+                          L.spec.channels[first.channels[0]], "' have ", first.width));
     for (const auto& column : ref.y)
       if (column.size() != ref.t.size())
         throw PlotError(cat(what, ": reference '", ref.label, "' has ", ref.t.size(), " abscissae and ", column.size(),
                             " values of a component"));
   }
+}
 
-  detail::Job job;
-  // One data file per run: x, then every component of every channel.
-  std::vector<int> firstColumn(spec.channels.size());
-  for (size_t ci = 0, col = 2; ci < spec.channels.size(); col += widths[ci], ++ci)
-    firstColumn[ci] = static_cast<int>(col);
-  for (const Run* r : runs) {
-    const Channel& x = requireChannel(*r, spec.x, what);
+/// The checked layout of a time-series plot.
+TimeSeriesLayout layoutTimeSeries(const TimeSeriesSpec& spec, const std::string& what) {
+  TimeSeriesLayout L{spec, {}, {}, {}, {}, 0, false, {}};
+  for (const Run& r : spec.runs) L.runs.push_back(&r);
+  requireRuns(L.runs, what);
+  if (spec.channels.empty()) throw PlotError(cat(what, ": no channels given"));
+  for (int c : spec.components)
+    if (c < 1) throw PlotError(cat(what, ": components are 1-based, got ", c));
+  groupChannels(L, what);
+  checkReferences(L, what);
+  L.firstColumn.resize(spec.channels.size());
+  for (size_t ci = 0, col = 2; ci < spec.channels.size(); col += L.widths[ci], ++ci)
+    L.firstColumn[ci] = static_cast<int>(col);
+  L.manyRuns = L.runs.size() > 1;
+  for (const Group& g : L.groups) {
+    if (spec.components.empty()) {
+      for (int i = 1; i <= g.width; ++i) L.panels.push_back({&g, i});
+    } else {
+      for (int i : spec.components)
+        if (i <= g.width) L.panels.push_back({&g, i});
+    }
+  }
+  return L;
+}
+
+/// One data file per run (x, then every component of every channel; NaN past a channel's
+/// rows), then one per reference curve (t, then its components).
+std::vector<std::string> timeSeriesData(const TimeSeriesLayout& L, const std::string& what) {
+  std::vector<std::string> files;
+  for (const Run* r : L.runs) {
+    const Channel& x = requireChannel(*r, L.spec.x, what);
     std::vector<const Channel*> cs;
-    for (const auto& name : spec.channels) cs.push_back(&requireChannel(*r, name, what));
+    for (const auto& name : L.spec.channels) cs.push_back(&requireChannel(*r, name, what));
     std::ostringstream os;
     const int rows = rowsOf(x);
     for (int k = 0; k < rows; ++k) {
@@ -266,73 +327,54 @@ PlotResult plotTimeSeries(const TimeSeriesSpec& spec, const Output& output,
           os << ' ' << (k < rowsOf(*c) ? number(c->data[k * c->width + i]) : "NaN");
       os << '\n';
     }
-    job.dataFiles.push_back(os.str());
+    files.push_back(os.str());
   }
-
-  // Then one per reference curve: t, then its components.
-  for (const ReferenceCurve& ref : spec.references) {
+  for (const ReferenceCurve& ref : L.spec.references) {
     std::ostringstream os;
     for (size_t k = 0; k < ref.t.size(); ++k) {
       os << number(ref.t[k]);
       for (const auto& column : ref.y) os << ' ' << number(column[k]);
       os << '\n';
     }
-    job.dataFiles.push_back(os.str());
+    files.push_back(os.str());
   }
+  return files;
+}
 
-  // Curve styles: colour per run (or per channel for one run), dash per channel.
-  const bool manyRuns = runs.size() > 1;
+/// The axes (grid, time tight to the run, a margin above and below so that a constant q_d at
+/// the extreme of the data is not hidden under the border) and the curve styles: colour per
+/// run (or per channel for one run), dash per channel (for one run: desired channels dashed).
+std::string timeSeriesStyles(const TimeSeriesLayout& L) {
+  const TimeSeriesSpec& spec = L.spec;
   std::ostringstream body;
   body << "set grid lc rgb '#d0d0d0'\nset border lc rgb '#404040'\n";
-  // Time axis tight to the run; a margin above and below so that a constant q_d at the extreme
-  // of the data is not hidden under the border.
   body << "set autoscale xfix\nset autoscale yfix\nset offsets 0, 0, graph 0.06, graph 0.06\n";
   if (spec.logY) body << "set logscale y\nset format y '%.0e'\n";
-  auto styleIndex = [&](size_t run, size_t ci) {
-    return static_cast<int>(run * spec.channels.size() + ci + 1);
-  };
-  for (size_t r = 0; r < runs.size(); ++r)
+  for (size_t r = 0; r < L.runs.size(); ++r)
     for (size_t ci = 0; ci < spec.channels.size(); ++ci) {
       const std::string& name = spec.channels[ci];
       bool desired = name.size() > 2 && name.compare(name.size() - 2, 2, "_d") == 0;
-      int colour = static_cast<int>(manyRuns ? r : ci) % kPaletteSize;
-      const char* dash = manyRuns ? kDashes[ci % kDashCount] : (desired ? kDashes[1] : kDashes[0]);
-      body << lineType(styleIndex(r, ci), hexColour(kPalette[colour]), dash, 2);
+      int colour = static_cast<int>(L.manyRuns ? r : ci) % kPaletteSize;
+      const char* dash = L.manyRuns ? kDashes[ci % kDashCount] : (desired ? kDashes[1] : kDashes[0]);
+      body << lineType(L.styleIndex(r, ci), hexColour(kPalette[colour]), dash, 2);
     }
-  const int referenceStyle = styleIndex(runs.size(), 0);
-  if (!spec.references.empty()) body << lineType(referenceStyle, 0x000000, kDashes[1], 1.5);
+  if (!spec.references.empty()) body << lineType(L.styleIndex(L.runs.size(), 0), 0x000000, kDashes[1], 1.5);
+  return body.str();
+}
 
-  struct Panel {
-    const Group* group;
-    int component;  // 1-based
-  };
-  std::vector<Panel> panels;
-  for (const Group& g : groups) {
-    if (spec.components.empty()) {
-      for (int i = 1; i <= g.width; ++i) panels.push_back({&g, i});
-    } else {
-      for (int i : spec.components)
-        if (i <= g.width) panels.push_back({&g, i});
-    }
-  }
-  const int n = static_cast<int>(panels.size());
-  job.defaultHeight = std::max(400, 60 + 260 * n);
-  job.defaultLines = std::max(24, 4 + 16 * n);
-
-  auto legendTitle = [&](size_t r, int ci, const std::string& compSuffix) {
-    const std::string& name = spec.channels[ci];
-    return !manyRuns ? name + compSuffix
-           : spec.channels.size() == 1 ? runs[r]->label
-                                       : runs[r]->label + ": " + name + compSuffix;
-  };
+/// The title (over all panels), and the legend right of the plot, never over the data, with
+/// the same margins in every panel so that the time axes line up (margins in character widths;
+/// proportional fonts average about 0.8 character widths per character, the terminal's are exact).
+std::string timeSeriesFrame(const TimeSeriesLayout& L, const Output& output) {
+  const TimeSeriesSpec& spec = L.spec;
+  const int n = static_cast<int>(L.panels.size());
   size_t longestTitle = 0;
-  for (size_t r = 0; r < runs.size(); ++r)
+  for (size_t r = 0; r < L.runs.size(); ++r)
     for (size_t ci = 0; ci < spec.channels.size(); ++ci)
-      longestTitle = std::max(longestTitle, legendTitle(r, static_cast<int>(ci), cat("[", maxWidth, "]")).size());
+      longestTitle = std::max(longestTitle, L.legendTitle(r, static_cast<int>(ci), cat("[", L.maxWidth, "]")).size());
   for (const ReferenceCurve& ref : spec.references)
-    longestTitle = std::max(longestTitle, ref.label.size() + cat("[", maxWidth, "]").size());
-
-  const std::string xLabel = axisLabel(spec.x, requireChannel(*runs[0], spec.x, what).unit);
+    longestTitle = std::max(longestTitle, ref.label.size() + cat("[", L.maxWidth, "]").size());
+  std::ostringstream body;
   if (n > 1) {
     body << "set multiplot layout " << n << ",1";
     if (!spec.title.empty()) body << " title " << gnuplotQuote(spec.title);
@@ -340,64 +382,163 @@ PlotResult plotTimeSeries(const TimeSeriesSpec& spec, const Output& output,
   } else if (!spec.title.empty()) {
     body << "set title " << gnuplotQuote(spec.title) << "\n";
   }
-  // The legend right of the plot, never over the data; the same margins in every panel so that
-  // the time axes line up (margins in character widths).
-  // (Proportional fonts average about 0.8 character widths per character; the terminal's are exact.)
   const double legendChars = output.terminal ? longestTitle + 12.0 : 0.8 * longestTitle + 8.0;
   body << "set lmargin 12\nset rmargin " << std::lround(std::min(legendChars, 60.0)) << "\n";
   body << "set key outside right top vertical Left reverse samplen 3 spacing 1.1\n";
-  // A panel's unit: its component's own where a channel has one per component (a pose's rows are
-  // m, m, m, rad, rad, rad), else the group's.
-  auto panelUnit = [&](const Panel& panel) {
-    for (int ci : panel.group->channels) {
-      const Channel& c = requireChannel(*runs[0], spec.channels[ci], what);
-      if (static_cast<int>(c.units.size()) >= panel.component) return c.units[panel.component - 1];
+  return body.str();
+}
+
+/// Panel p: its axis labels, one curve per run and channel that has the component (and the
+/// reference curves, in the first group's panels), or a word where nothing can be drawn.
+std::string timeSeriesPanel(const TimeSeriesLayout& L, int p, const Output& output, const std::string& what) {
+  const TimeSeriesSpec& spec = L.spec;
+  const Panel& panel = L.panels[p];
+  const bool last = p == static_cast<int>(L.panels.size()) - 1, firstGroup = panel.group == &L.groups[0];
+  std::vector<std::string> names;
+  std::vector<int> shownChannels;
+  for (int ci : panel.group->channels)
+    if (L.widths[ci] >= panel.component) {
+      names.push_back(spec.channels[ci]);
+      shownChannels.push_back(ci);
     }
-    return panel.group->unit;
-  };
-  for (int p = 0; p < n; ++p) {
-    const Panel& panel = panels[p];
-    const std::string yUnit = panelUnit(panel);
-    std::vector<std::string> names;
-    for (int ci : panel.group->channels)
-      if (widths[ci] >= panel.component) names.push_back(spec.channels[ci]);
-    std::string compSuffix = panel.group->width > 1 ? cat("[", panel.component, "]") : "";
-    std::string yName = join(names, ", ") + compSuffix;
-    if (output.terminal)  // the dumb terminal cannot rotate text: the label goes above the axis
-      body << "set ylabel ''\nset label 1 " << gnuplotQuote(axisLabel(yName, yUnit))
-           << " at graph 0, graph 1 left offset -2, 1\n";
-    else
-      body << "set ylabel " << gnuplotQuote(axisLabel(yName, yUnit)) << "\n";
-    body << "set xlabel " << gnuplotQuote(p == n - 1 ? xLabel : "") << "\n";
-    std::vector<std::string> curves;
-    for (size_t r = 0; r < runs.size(); ++r)
-      for (int ci : panel.group->channels) {
-        if (widths[ci] < panel.component) continue;
-        std::string title = legendTitle(r, ci, compSuffix);
-        curves.push_back(cat(dataRef(static_cast<int>(r)), " using 1:", firstColumn[ci] + panel.component - 1,
-                             " with lines lt ", styleIndex(r, ci), " title ", gnuplotQuote(title)));
-      }
-    if (panel.group == &groups[0])
-      for (size_t j = 0; j < spec.references.size(); ++j) {
-        const ReferenceCurve& ref = spec.references[j];
-        if (static_cast<int>(ref.y.size()) < panel.component) continue;
-        curves.push_back(cat(dataRef(static_cast<int>(runs.size() + j)), " using 1:", panel.component + 1,
-                             " with lines lt ", referenceStyle, " title ", gnuplotQuote(ref.label + compSuffix)));
-      }
-    std::vector<int> shownChannels;
-    for (int ci : panel.group->channels)
-      if (widths[ci] >= panel.component) shownChannels.push_back(ci);
-    const bool empty = !panelHasPoints(spec, runs, shownChannels, panel.component, panel.group == &groups[0]);
-    if (empty) body << kEmptyPanel[spec.logY];  // a fixed range and a word instead of gnuplot's error
-    body << "plot " << join(curves, ", \\\n     ") << "\n";
-    if (empty) body << "unset label 2\nset autoscale yfix\n";
+  const std::string compSuffix = panel.group->width > 1 ? cat("[", panel.component, "]") : "";
+  const std::string yLabel = axisLabel(join(names, ", ") + compSuffix, L.panelUnit(panel, what));
+  std::ostringstream body;
+  if (output.terminal)  // the dumb terminal cannot rotate text: the label goes above the axis
+    body << "set ylabel ''\nset label 1 " << gnuplotQuote(yLabel) << " at graph 0, graph 1 left offset -2, 1\n";
+  else
+    body << "set ylabel " << gnuplotQuote(yLabel) << "\n";
+  body << "set xlabel " << gnuplotQuote(last ? axisLabel(spec.x, requireChannel(*L.runs[0], spec.x, what).unit) : "")
+       << "\n";
+  std::vector<std::string> curves;
+  for (size_t r = 0; r < L.runs.size(); ++r)
+    for (int ci : shownChannels)
+      curves.push_back(cat(dataRef(static_cast<int>(r)), " using 1:", L.firstColumn[ci] + panel.component - 1,
+                           " with lines lt ", L.styleIndex(r, ci), " title ", gnuplotQuote(L.legendTitle(r, ci, compSuffix))));
+  for (size_t j = 0; firstGroup && j < spec.references.size(); ++j) {
+    const ReferenceCurve& ref = spec.references[j];
+    if (static_cast<int>(ref.y.size()) < panel.component) continue;
+    curves.push_back(cat(dataRef(static_cast<int>(L.runs.size() + j)), " using 1:", panel.component + 1,
+                         " with lines lt ", L.styleIndex(L.runs.size(), 0), " title ",
+                         gnuplotQuote(ref.label + compSuffix)));
   }
-  if (n > 1) body << "unset multiplot\n";
-  job.body = body.str();
+  const bool empty = !panelHasPoints(spec, L.runs, shownChannels, panel.component, firstGroup);
+  if (empty) body << kEmptyPanel[spec.logY];  // a fixed range and a word instead of gnuplot's error
+  body << "plot " << join(curves, ", \\\n     ") << "\n";
+  if (empty) body << "unset label 2\nset autoscale yfix\n";
+  return body.str();
+}
+
+}  // namespace
+
+PlotResult plotTimeSeries(const TimeSeriesSpec& spec, const Output& output,
+                          const GnuplotSettings& settings) {
+  const std::string what = "time-series plot";
+  const TimeSeriesLayout L = layoutTimeSeries(spec, what);
+  const int n = static_cast<int>(L.panels.size());
+  detail::Job job;
+  job.dataFiles = timeSeriesData(L, what);
+  job.defaultHeight = std::max(400, 60 + 260 * n);
+  job.defaultLines = std::max(24, 4 + 16 * n);
+  std::string body = timeSeriesStyles(L) + timeSeriesFrame(L, output);
+  for (int p = 0; p < n; ++p) body += timeSeriesPanel(L, p, output, what);
+  if (n > 1) body += "unset multiplot\n";
+  job.body = body;
   return detail::render(job, output, settings);
 }
 
 // ---- XY: the stroboscope picture ---------------------------------------------------------------
+
+namespace {
+
+/// The XY picture being built: its data files, curves and line styles, and the box around all
+/// that is drawn (for equal axes).
+struct XYPicture {
+  detail::Job job;
+  Box box;
+  std::ostringstream body;
+  std::vector<std::string> curves;
+  int nextStyle = 1;
+  std::vector<Vec3> targets;  // the spec's and the runs' constant desired positions
+
+  int addData(std::string content) {
+    job.dataFiles.push_back(std::move(content));
+    return static_cast<int>(job.dataFiles.size()) - 1;
+  }
+};
+
+/// The arm at its snapshots: one block per snapshot, colour fading in with time; the base once.
+void drawArmSnapshots(XYPicture& pic, const XYRun& xy, unsigned colour, bool manyRuns) {
+  const Run& run = xy.run;
+  std::ostringstream arm;
+  const size_t ns = xy.arm.rows.size();
+  for (size_t k = 0; k < ns; ++k) {
+    double strength = ns == 1 ? 1.0 : 0.25 + 0.75 * static_cast<double>(k) / (ns - 1);
+    unsigned c = faded(manyRuns ? colour : 0x303030, strength);
+    for (const Vec3& p : xy.arm.joints[k]) {
+      arm << number(p.x()) << ' ' << number(p.y()) << ' ' << c << '\n';
+      pic.box.add(p.x(), p.y());
+    }
+    arm << "\n";  // a blank line breaks the polyline between snapshots
+  }
+  int d = pic.addData(arm.str());
+  double t0 = timeAt(run, xy.arm.rows.front()), t1 = timeAt(run, xy.arm.rows.back());
+  std::string title = cat(manyRuns ? run.label + ": " : std::string(), "arm at ", ns, " snapshots, light to dark");
+  if (std::isfinite(t0) && std::isfinite(t1)) title += cat(" (t = ", seconds(t0), " to ", seconds(t1), " s)");
+  pic.body << lineType(pic.nextStyle, colour, kDashes[0], 2);  // solid; the colour comes from column 3
+  pic.curves.push_back(cat(dataRef(d), " using 1:2:3 with linespoints lt ", pic.nextStyle++,
+                           " lc rgb variable pt 6 ps 1.3 title ", gnuplotQuote(title)));
+  const Vec3& base = xy.arm.joints.front().front();
+  int b = pic.addData(cat(number(base.x()), ' ', number(base.y()), '\n'));
+  pic.curves.push_back(cat(dataRef(b), " using 1:2 with points pt 5 ps 1.6 lc rgb '#000000' notitle"));
+}
+
+/// The desired path (channel `name`), dashed, where the run has one. A constant one (a set
+/// point) is a target instead.
+void drawDesiredPath(XYPicture& pic, const Run& run, const std::string& name, unsigned colour, bool manyRuns) {
+  for (const Channel& c : run.recording->channels()) {
+    if (c.name != name || c.width < 2) continue;
+    Box extent;
+    for (int k = 0; k < rowsOf(c); ++k) extent.add(c.data[k * c.width], c.data[k * c.width + 1]);
+    if (extent.empty()) continue;
+    if (extent.xmax - extent.xmin <= 1e-12 && extent.ymax - extent.ymin <= 1e-12) {
+      Vec3 p(extent.xmin, extent.ymin, 0);
+      bool known = std::any_of(pic.targets.begin(), pic.targets.end(),
+                               [&](const Vec3& t) { return (t - p).head<2>().norm() <= 1e-9; });
+      if (!known) pic.targets.push_back(p);
+      continue;
+    }
+    int d = pic.addData(pathData(c));
+    pic.body << lineType(pic.nextStyle, faded(colour, 0.6), kDashes[1], 1.5);
+    pic.curves.push_back(cat(dataRef(d), " using 1:2 with lines lt ", pic.nextStyle++, " title ",
+                             gnuplotQuote(manyRuns ? run.label + ": desired path (" + c.name + ")"
+                                                   : "desired path (" + c.name + ")")));
+    for (int k = 0; k < rowsOf(c); ++k) pic.box.add(c.data[k * c.width], c.data[k * c.width + 1]);
+  }
+}
+
+/// Run ri of the picture: its arm, its desired path, and its tip's path on top.
+void drawXYRun(XYPicture& pic, const XYSpec& spec, size_t ri, const std::string& what) {
+  const XYRun& xy = spec.runs[ri];
+  const Run& run = xy.run;
+  const int rows = requireRows(run, what);
+  const Channel& path = requireChannel(run, spec.path, what);
+  if (path.width < 2)
+    throw PlotError(cat(what, ": channel '", spec.path, "' of run '", run.label, "' has ", path.width,
+                        " component(s); the XY path needs at least 2 (x, y)"));
+  checkSnapshots(xy.arm, rows, what, run.label);
+  const unsigned colour = hexColour(kPalette[ri % kPaletteSize]);
+  const bool manyRuns = spec.runs.size() > 1;
+  if (!xy.arm.rows.empty()) drawArmSnapshots(pic, xy, colour, manyRuns);
+  if (!spec.desired.empty()) drawDesiredPath(pic, run, spec.desired, colour, manyRuns);
+  int d = pic.addData(pathData(path));
+  for (int k = 0; k < rowsOf(path); ++k) pic.box.add(path.data[k * path.width], path.data[k * path.width + 1]);
+  pic.body << lineType(pic.nextStyle, colour, kDashes[0], 2.5);
+  pic.curves.push_back(cat(dataRef(d), " using 1:2 with lines lt ", pic.nextStyle++, " title ",
+                           gnuplotQuote(manyRuns ? run.label : "tip path (" + spec.path + ")")));
+}
+
+}  // namespace
 
 PlotResult plotXY(const XYSpec& spec, const Output& output, const GnuplotSettings& settings) {
   const std::string what = "XY plot";
@@ -405,113 +546,35 @@ PlotResult plotXY(const XYSpec& spec, const Output& output, const GnuplotSetting
   for (const XYRun& r : spec.runs) runs.push_back(&r.run);
   requireRuns(runs, what);
 
-  detail::Job job;
-  job.defaultWidth = 800;
-  job.defaultHeight = 800;
-  job.defaultColumns = 80;
-  job.defaultLines = 40;
-  Box box;
-  std::ostringstream body;
-  std::vector<std::string> curves;
-  int nextStyle = 1;
-  body << "set grid lc rgb '#d0d0d0'\nset border lc rgb '#404040'\n";
-  body << "set size ratio -1\n";  // equal scaling: a circle looks like a circle
-
-  auto addData = [&](std::string content) {
-    job.dataFiles.push_back(std::move(content));
-    return static_cast<int>(job.dataFiles.size()) - 1;
-  };
-
-  std::string xUnit, yUnit;
-  std::vector<Vec3> targets = spec.targets;  // and the runs' constant desired positions
-  for (size_t ri = 0; ri < spec.runs.size(); ++ri) {
-    const XYRun& xy = spec.runs[ri];
-    const Run& run = xy.run;
-    const int rows = requireRows(run, what);
-    const Channel& path = requireChannel(run, spec.path, what);
-    if (path.width < 2)
-      throw PlotError(cat(what, ": channel '", spec.path, "' of run '", run.label, "' has ",
-                          path.width, " component(s); the XY path needs at least 2 (x, y)"));
-    checkSnapshots(xy.arm, rows, what, run.label);
-    if (xUnit.empty()) xUnit = yUnit = path.unit;
-    const unsigned colour = hexColour(kPalette[ri % kPaletteSize]);
-    const bool manyRuns = spec.runs.size() > 1;
-
-    // The arm at its snapshots: one block per snapshot, colour fading in with time.
-    if (!xy.arm.rows.empty()) {
-      std::ostringstream arm;
-      const size_t ns = xy.arm.rows.size();
-      for (size_t k = 0; k < ns; ++k) {
-        double strength = ns == 1 ? 1.0 : 0.25 + 0.75 * static_cast<double>(k) / (ns - 1);
-        unsigned c = faded(manyRuns ? colour : 0x303030, strength);
-        for (const Vec3& p : xy.arm.joints[k]) {
-          arm << number(p.x()) << ' ' << number(p.y()) << ' ' << c << '\n';
-          box.add(p.x(), p.y());
-        }
-        arm << "\n";  // a blank line breaks the polyline between snapshots
-      }
-      int d = addData(arm.str());
-      double t0 = timeAt(run, xy.arm.rows.front()), t1 = timeAt(run, xy.arm.rows.back());
-      std::string title = cat(manyRuns ? run.label + ": " : std::string(), "arm at ", ns,
-                              " snapshots, light to dark");
-      if (std::isfinite(t0) && std::isfinite(t1))
-        title += cat(" (t = ", seconds(t0), " to ", seconds(t1), " s)");
-      body << lineType(nextStyle, colour, kDashes[0], 2);  // solid; the colour comes from column 3
-      curves.push_back(cat(dataRef(d), " using 1:2:3 with linespoints lt ", nextStyle++,
-                           " lc rgb variable pt 6 ps 1.3 title ", gnuplotQuote(title)));
-      // The base, once.
-      const Vec3& base = xy.arm.joints.front().front();
-      int b = addData(cat(number(base.x()), ' ', number(base.y()), '\n'));
-      curves.push_back(cat(dataRef(b), " using 1:2 with points pt 5 ps 1.6 lc rgb '#000000' notitle"));
-    }
-
-    // The desired path, dashed, where there is one. A constant one (a set point) is a target.
-    if (!spec.desired.empty()) {
-      for (const Channel& c : run.recording->channels())
-        if (c.name == spec.desired && c.width >= 2) {
-          Box extent;
-          for (int k = 0; k < rowsOf(c); ++k) extent.add(c.data[k * c.width], c.data[k * c.width + 1]);
-          if (extent.empty()) continue;
-          if (extent.xmax - extent.xmin <= 1e-12 && extent.ymax - extent.ymin <= 1e-12) {
-            Vec3 p(extent.xmin, extent.ymin, 0);
-            bool known = std::any_of(targets.begin(), targets.end(),
-                                     [&](const Vec3& t) { return (t - p).head<2>().norm() <= 1e-9; });
-            if (!known) targets.push_back(p);
-            continue;
-          }
-          int d = addData(pathData(c));
-          body << lineType(nextStyle, faded(colour, 0.6), kDashes[1], 1.5);
-          curves.push_back(cat(dataRef(d), " using 1:2 with lines lt ", nextStyle++, " title ",
-                               gnuplotQuote(manyRuns ? run.label + ": desired path (" + c.name + ")"
-                                                     : "desired path (" + c.name + ")")));
-          for (int k = 0; k < rowsOf(c); ++k) box.add(c.data[k * c.width], c.data[k * c.width + 1]);
-        }
-    }
-
-    // The tip's path, on top.
-    int d = addData(pathData(path));
-    for (int k = 0; k < rowsOf(path); ++k) box.add(path.data[k * path.width], path.data[k * path.width + 1]);
-    body << lineType(nextStyle, colour, kDashes[0], 2.5);
-    curves.push_back(cat(dataRef(d), " using 1:2 with lines lt ", nextStyle++, " title ",
-                         gnuplotQuote(manyRuns ? run.label : "tip path (" + spec.path + ")")));
+  XYPicture pic;
+  pic.job.defaultWidth = 800;
+  pic.job.defaultHeight = 800;
+  pic.job.defaultColumns = 80;
+  pic.job.defaultLines = 40;
+  pic.body << "set grid lc rgb '#d0d0d0'\nset border lc rgb '#404040'\n";
+  pic.body << "set size ratio -1\n";  // equal scaling: a circle looks like a circle
+  pic.targets = spec.targets;
+  for (size_t ri = 0; ri < spec.runs.size(); ++ri) drawXYRun(pic, spec, ri, what);
+  if (!pic.targets.empty()) {
+    int d = pic.addData(targetData(pic.targets));
+    for (const Vec3& p : pic.targets) pic.box.add(p.x(), p.y());
+    pic.curves.push_back(cat(dataRef(d), " using 1:2 with points pt 2 ps 2.5 lw 3 lc rgb '#C00000' title ",
+                             gnuplotQuote(pic.targets.size() == 1 ? "target" : "targets")));
   }
-  if (!targets.empty()) {
-    int d = addData(targetData(targets));
-    for (const Vec3& p : targets) box.add(p.x(), p.y());
-    curves.push_back(cat(dataRef(d), " using 1:2 with points pt 2 ps 2.5 lw 3 lc rgb '#C00000' title ",
-                         gnuplotQuote(targets.size() == 1 ? "target" : "targets")));
-  }
-  const Box::Ranges range = box.ranges(0.2);
-  body << range.script();
-  const int legendRows = static_cast<int>(curves.size());  // at most; the base has no entry
-  job.defaultHeight = heightForAspect(job.defaultWidth, range.aspect(), std::min(legendRows, 12));
-  if (!spec.title.empty()) body << "set title " << gnuplotQuote(spec.title) << "\n";
-  body << "set xlabel " << gnuplotQuote(axisLabel("x", xUnit)) << "\n";
-  body << "set ylabel " << gnuplotQuote(axisLabel("y", yUnit)) << "\n";
-  body << "set key below left Left reverse vertical samplen 3 spacing 1.1 maxrows 12\n";
-  body << "plot " << join(curves, ", \\\n     ") << "\n";
-  job.body = body.str();
-  return detail::render(job, output, settings);
+  std::string unit;  // of the axes: the first run's path's that has one
+  for (const Run* r : runs)
+    if (unit.empty()) unit = requireChannel(*r, spec.path, what).unit;
+  const Box::Ranges range = pic.box.ranges(0.2);
+  pic.body << range.script();
+  const int legendRows = static_cast<int>(pic.curves.size());  // at most; the base has no entry
+  pic.job.defaultHeight = heightForAspect(pic.job.defaultWidth, range.aspect(), std::min(legendRows, 12));
+  if (!spec.title.empty()) pic.body << "set title " << gnuplotQuote(spec.title) << "\n";
+  pic.body << "set xlabel " << gnuplotQuote(axisLabel("x", unit)) << "\n";
+  pic.body << "set ylabel " << gnuplotQuote(axisLabel("y", unit)) << "\n";
+  pic.body << "set key below left Left reverse vertical samplen 3 spacing 1.1 maxrows 12\n";
+  pic.body << "plot " << join(pic.curves, ", \\\n     ") << "\n";
+  pic.job.body = pic.body.str();
+  return detail::render(pic.job, output, settings);
 }
 
 // ---- Animated GIF of the arm -------------------------------------------------------------------

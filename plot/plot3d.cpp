@@ -250,6 +250,164 @@ std::string margins(double left, double right, double top, double bottom, int w,
              "\nset tmargin at screen ", screenY(top, h), "\nset bmargin at screen ", screenY(bottom, h), "\n");
 }
 
+/// A curve of the picture: its data file, how to read its columns, its style. Columns: 1-3 the
+/// point, then per kind: arm 4 = colour; triads 4-6 = the axis vector, 7 = colour.
+struct Curve3D {
+  int data;
+  enum Kind { Points, Coloured, Vectors } kind;
+  std::string style;
+};
+
+/// The data files of a 3-D picture and its curves in drawing order.
+struct Scene3DCurves {
+  detail::Job job;
+  std::vector<Curve3D> curves;
+
+  int addData(std::string content) {
+    job.dataFiles.push_back(std::move(content));
+    return static_cast<int>(job.dataFiles.size()) - 1;
+  }
+};
+
+std::string xyzLine(const Vec3& p) { return cat(number(p.x()), ' ', number(p.y()), ' ', number(p.z()), '\n'); }
+
+/// A channel's rows as "x y z" lines.
+std::string pathPoints(const Channel& c) {
+  std::ostringstream os;
+  for (int k = 0; k < rowsOf(c); ++k) os << xyzLine(rowPoint(c, k));
+  return os.str();
+}
+
+/// The arm at its snapshots (one data block each, the colour fading in with time), then the base.
+void addArmCurves(Scene3DCurves& out, const Scene::RunPart& r, bool manyRuns) {
+  const ArmSnapshots& arm = r.xy->arm;
+  std::ostringstream os;
+  const size_t ns = arm.rows.size();
+  for (size_t k = 0; k < ns; ++k) {
+    double strength = ns == 1 ? 1.0 : 0.25 + 0.75 * static_cast<double>(k) / (ns - 1);
+    unsigned c = faded(manyRuns ? r.colour : 0x303030, strength);
+    for (const Vec3& p : arm.joints[k])
+      os << number(p.x()) << ' ' << number(p.y()) << ' ' << number(p.z()) << ' ' << c << '\n';
+    os << "\n\n";  // a new data block: no link drawn between snapshots
+  }
+  out.curves.push_back({out.addData(os.str()), Curve3D::Coloured, "with linespoints lw 2 pt 6 ps 1.2 lc rgb variable"});
+  out.curves.push_back({out.addData(xyzLine(arm.joints.front().front())), Curve3D::Points,
+                        "with points pt 5 ps 1.5 lc rgb '#000000'"});
+}
+
+/// Each frame's three axes as vectors of the scene's triad length, x red, y green, z blue.
+Curve3D triadCurve(Scene3DCurves& out, const Scene& scene, const std::vector<Frame>& list, double strength) {
+  std::ostringstream os;
+  for (const Frame& f : list)
+    for (int a = 0; a < 3; ++a) {
+      Vec3 d = scene.triad * f.R.col(a);
+      os << number(f.p.x()) << ' ' << number(f.p.y()) << ' ' << number(f.p.z()) << ' ' << number(d.x()) << ' '
+         << number(d.y()) << ' ' << number(d.z()) << ' ' << faded(kAxisColours[a], strength) << '\n';
+    }
+  return Curve3D{out.addData(os.str()), Curve3D::Vectors, "with vectors nohead lw 2.5 lc rgb variable"};
+}
+
+/// The curves in drawing order: the end effector's (pale) triads under the arm, whose last
+/// link they often lie along; each run's arm and desired path; the targets' triads; the tip
+/// paths over the triads along them; the targets on top.
+Scene3DCurves sceneCurves(const Scene& scene) {
+  Scene3DCurves out;
+  std::vector<Curve3D> tipPaths;
+  const bool manyRuns = scene.runs.size() > 1;
+  for (const auto& r : scene.runs) {
+    if (!r.xy->arm.rows.empty()) addArmCurves(out, r, manyRuns);
+    if (r.desired)
+      out.curves.push_back({out.addData(pathPoints(*r.desired)), Curve3D::Points,
+                            cat("with lines lw 1.5 dt (10,6) lc rgb ", colourLiteral(faded(r.colour, 0.6)))});
+    tipPaths.push_back({out.addData(pathPoints(*r.path)), Curve3D::Points,
+                        cat("with lines lw 2.5 lc rgb ", colourLiteral(r.colour))});
+  }
+  if (!scene.toolFrames.empty())
+    out.curves.insert(out.curves.begin(), triadCurve(out, scene, scene.toolFrames, kToolFrameStrength));
+  if (!scene.frames.empty()) out.curves.push_back(triadCurve(out, scene, scene.frames, 1.0));
+  out.curves.insert(out.curves.end(), tipPaths.begin(), tipPaths.end());
+  if (!scene.targets.empty()) {
+    std::ostringstream os;
+    for (const Vec3& p : scene.targets) os << xyzLine(p);
+    out.curves.push_back({out.addData(os.str()), Curve3D::Points,
+                          cat("with points pt 2 ps 1.6 lw 2.5 lc rgb ", colourLiteral(kTargetColour))});
+  }
+  return out;
+}
+
+/// The columns of a curve in a view: the coordinates `axes` (0-based) of the point.
+std::string viewColumns(const Curve3D& c, const std::vector<int>& axes) {
+  std::vector<std::string> cols;
+  for (int a : axes) cols.push_back(cat(a + 1));
+  if (c.kind == Curve3D::Coloured) cols.push_back("4");
+  if (c.kind == Curve3D::Vectors) {
+    for (int a : axes) cols.push_back(cat(a + 4));
+    cols.push_back("7");
+  }
+  return join(cols, ":");
+}
+
+/// `command` ("plot" or "splot") of every curve in the view of `axes`.
+std::string plotLine(const std::vector<Curve3D>& curves, const char* command, const std::vector<int>& axes) {
+  std::vector<std::string> items;
+  for (const Curve3D& c : curves)
+    items.push_back(cat(dataRef(c.data), " using ", viewColumns(c, axes), " ", c.style, " notitle"));
+  return cat(command, " ", join(items, ", \\\n     "), "\n");
+}
+
+/// The isometric view: from the direction (1, 1, 1)-ish (x towards the viewer on the left, y
+/// on the right, z up), all axes to one scale in a cube around the scene. (splot ignores
+/// margins: its panel is set by origin and size.)
+std::string isometricPanel(const Scene& scene, const Geometry& g, const std::vector<Curve3D>& curves) {
+  const int h = g.height;
+  const Vec3 c = scene.box.centre();
+  const double half = 0.5 * std::max(scene.box.extent().maxCoeff(), 0.2) * 1.06;
+  std::ostringstream body;
+  body << "set origin 0, " << screenY(g.height - g.legendBand, h) << "\nset size " << number(kIsoShare) << ", "
+       << number(static_cast<double>(g.height - g.legendBand - g.titleBand) / h) << "\n";
+  body << "set view 60, 135, 1.05\nset view equal xyz\nset xyplane at " << number(c.z() - half) << "\n";
+  const char* axisName[3] = {"x", "y", "z"};
+  for (int a = 0; a < 3; ++a)
+    body << "set " << axisName[a] << "range [" << number(c[a] - half) << ":" << number(c[a] + half) << "]\n";
+  body << "set xlabel 'x [m]'\nset ylabel 'y [m]'\nset zlabel 'z [m]' rotate parallel\n";
+  body << "set grid xtics ytics ztics\nset border 4095 lc rgb '#a0a0a0'\n";
+  body << "set title 'isometric view' offset 0, -1\n";
+  body << plotLine(curves, "splot", {0, 1, 2});
+  return body.str();
+}
+
+/// The three orthographic panels, at the layout's one scale.
+std::string orthographicPanels(const Plot3DLayout& layout, const Geometry& g, const std::vector<Curve3D>& curves) {
+  std::ostringstream body;
+  body << "set origin 0, 0\nset size 1, 1\n";
+  body << "set border 15 lc rgb '#404040'\nset grid xtics ytics\nunset zlabel\nset tics out\n";
+  for (const PanelMapping& m : layout.panels) {
+    body << margins(m.left, m.right, m.top, m.bottom, g.width, g.height);
+    body << "set title " << gnuplotQuote(m.name) << " offset 0, -0.6\n";
+    body << "set xrange [" << number(m.h0) << ":" << number(m.h1) << "]\nset yrange [" << number(m.v0) << ":"
+         << number(m.v1) << "]\n";
+    body << "set xlabel '" << kAxisNames[m.horizontal] << " [m]' offset 0, 0.3\nset ylabel '" << kAxisNames[m.vertical]
+         << " [m]' offset 1, 0\n";
+    body << plotLine(curves, "plot", {m.horizontal, m.vertical});
+  }
+  return body.str();
+}
+
+/// The legend: an empty plot whose key lists every kind of curve once.
+std::string legendPanel(const std::vector<std::pair<std::string, std::string>>& legend, const Geometry& g) {
+  std::ostringstream body;
+  body << "unset title\nunset xlabel\nunset ylabel\nunset tics\nunset grid\nunset border\n";
+  body << margins(10, g.width - 10, g.height - g.legendBand + 4, g.height - 4, g.width, g.height);
+  body << "set xrange [0:1]\nset yrange [0:1]\n";
+  body << "set key inside left top Left reverse vertical samplen 3 spacing 1.1 maxrows "
+       << legendRowsOf(legend.size()) << " width 2\n";
+  // (A plot of key entries alone trips an assertion in gnuplot 5.4: one invisible curve first.)
+  std::vector<std::string> keys = {"-1 with lines lc rgb 'white' notitle"};
+  for (const auto& [style, title] : legend) keys.push_back(cat("keyentry ", style, " title ", gnuplotQuote(title)));
+  body << "plot " << join(keys, ", \\\n     ") << "\n";
+  return body.str();
+}
+
 }  // namespace
 
 Plot3DLayout plot3DLayout(const Plot3DSpec& spec, const Output& output) {
@@ -268,146 +426,20 @@ PlotResult plot3D(const Plot3DSpec& spec, const Output& output, const GnuplotSet
   const Geometry g = geometry(spec, output, legendRowsOf(legend.size()));
   const Plot3DLayout layout = layoutOf(scene, g);
 
-  detail::Job job;
-  job.defaultWidth = g.width;
-  job.defaultHeight = g.height;
-  auto addData = [&](std::string content) {
-    job.dataFiles.push_back(std::move(content));
-    return static_cast<int>(job.dataFiles.size()) - 1;
-  };
-
-  // Curves as (data, columns "x:y:z" replaced per view, style). Columns: 1-3 the point,
-  // then per kind: arm 4 = colour; triads 4-6 = the axis vector, 7 = colour.
-  struct Curve {
-    int data;
-    enum Kind { Points, Coloured, Vectors } kind;
-    std::string style;
-  };
-  std::vector<Curve> curves, tipPaths;
-  const bool manyRuns = scene.runs.size() > 1;
-  for (const auto& r : scene.runs) {
-    const ArmSnapshots& arm = r.xy->arm;
-    if (!arm.rows.empty()) {
-      std::ostringstream os;
-      const size_t ns = arm.rows.size();
-      for (size_t k = 0; k < ns; ++k) {
-        double strength = ns == 1 ? 1.0 : 0.25 + 0.75 * static_cast<double>(k) / (ns - 1);
-        unsigned c = faded(manyRuns ? r.colour : 0x303030, strength);
-        for (const Vec3& p : arm.joints[k])
-          os << number(p.x()) << ' ' << number(p.y()) << ' ' << number(p.z()) << ' ' << c << '\n';
-        os << "\n\n";  // a new data block: no link drawn between snapshots
-      }
-      curves.push_back({addData(os.str()), Curve::Coloured, "with linespoints lw 2 pt 6 ps 1.2 lc rgb variable"});
-      const Vec3& base = arm.joints.front().front();
-      curves.push_back({addData(cat(number(base.x()), ' ', number(base.y()), ' ', number(base.z()), '\n')),
-                        Curve::Points, "with points pt 5 ps 1.5 lc rgb '#000000'"});
-    }
-    if (r.desired) {
-      std::ostringstream os;
-      for (int k = 0; k < rowsOf(*r.desired); ++k) {
-        Vec3 p = rowPoint(*r.desired, k);
-        os << number(p.x()) << ' ' << number(p.y()) << ' ' << number(p.z()) << '\n';
-      }
-      curves.push_back({addData(os.str()), Curve::Points,
-                        cat("with lines lw 1.5 dt (10,6) lc rgb ", colourLiteral(faded(r.colour, 0.6)))});
-    }
-    std::ostringstream os;
-    for (int k = 0; k < rowsOf(*r.path); ++k) {
-      Vec3 p = rowPoint(*r.path, k);
-      os << number(p.x()) << ' ' << number(p.y()) << ' ' << number(p.z()) << '\n';
-    }
-    tipPaths.push_back({addData(os.str()), Curve::Points, cat("with lines lw 2.5 lc rgb ", colourLiteral(r.colour))});
-  }
-  // Triads: the end effector's (pale) under the arm, whose last link they often lie along; the
-  // targets' over the arm.
-  auto triads = [&](const std::vector<Frame>& list, double strength) {
-    std::ostringstream os;
-    for (const Frame& f : list)
-      for (int a = 0; a < 3; ++a) {
-        Vec3 d = scene.triad * f.R.col(a);
-        os << number(f.p.x()) << ' ' << number(f.p.y()) << ' ' << number(f.p.z()) << ' ' << number(d.x())
-           << ' ' << number(d.y()) << ' ' << number(d.z()) << ' ' << faded(kAxisColours[a], strength) << '\n';
-      }
-    return Curve{addData(os.str()), Curve::Vectors, "with vectors nohead lw 2.5 lc rgb variable"};
-  };
-  if (!scene.toolFrames.empty()) curves.insert(curves.begin(), triads(scene.toolFrames, kToolFrameStrength));
-  if (!scene.frames.empty()) curves.push_back(triads(scene.frames, 1.0));
-  curves.insert(curves.end(), tipPaths.begin(), tipPaths.end());  // the paths over the triads along them
-  if (!scene.targets.empty()) {
-    std::ostringstream os;
-    for (const Vec3& p : scene.targets) os << number(p.x()) << ' ' << number(p.y()) << ' ' << number(p.z()) << '\n';
-    curves.push_back({addData(os.str()), Curve::Points,
-                      cat("with points pt 2 ps 1.6 lw 2.5 lc rgb ", colourLiteral(kTargetColour))});
-  }
-
-  // The columns of a curve in a view: the coordinates `axes` (0-based) of the point.
-  auto columns = [](const Curve& c, const std::vector<int>& axes) {
-    std::vector<std::string> cols;
-    for (int a : axes) cols.push_back(cat(a + 1));
-    if (c.kind == Curve::Coloured) cols.push_back("4");
-    if (c.kind == Curve::Vectors) {
-      for (int a : axes) cols.push_back(cat(a + 4));
-      cols.push_back("7");
-    }
-    return join(cols, ":");
-  };
-  auto plotLine = [&](const char* command, const std::vector<int>& axes) {
-    std::vector<std::string> items;
-    for (const Curve& c : curves)
-      items.push_back(cat(dataRef(c.data), " using ", columns(c, axes), " ", c.style, " notitle"));
-    return cat(command, " ", join(items, ", \\\n     "), "\n");
-  };
-
-  const int w = g.width, h = g.height;
+  Scene3DCurves drawn = sceneCurves(scene);
+  drawn.job.defaultWidth = g.width;
+  drawn.job.defaultHeight = g.height;
   std::ostringstream body;
   body << "set multiplot\n";
   if (!spec.title.empty())
-    body << "set label 100 " << gnuplotQuote(spec.title) << " at screen 0.5, screen " << screenY(g.titleBand * 0.55, h)
-         << " center font ',13'\n";
+    body << "set label 100 " << gnuplotQuote(spec.title) << " at screen 0.5, screen "
+         << screenY(g.titleBand * 0.55, g.height) << " center font ',13'\n";
   body << "set border lc rgb '#404040'\nset grid lc rgb '#d0d0d0'\nunset key\n";
-
-  // The isometric view: from the direction (1, 1, 1)-ish (x towards the viewer on the left, y
-  // on the right, z up), all axes to one scale in a cube around the scene.
-  {
-    const Vec3 c = scene.box.centre();
-    const double half = 0.5 * std::max(scene.box.extent().maxCoeff(), 0.2) * 1.06;
-    // (splot ignores margins: its panel is set by origin and size.)
-    body << "set origin 0, " << screenY(g.height - g.legendBand, h) << "\nset size " << number(kIsoShare) << ", "
-         << number(static_cast<double>(g.height - g.legendBand - g.titleBand) / h) << "\n";
-    body << "set view 60, 135, 1.05\nset view equal xyz\nset xyplane at " << number(c.z() - half) << "\n";
-    const char* axisName[3] = {"x", "y", "z"};
-    for (int a = 0; a < 3; ++a)
-      body << "set " << axisName[a] << "range [" << number(c[a] - half) << ":" << number(c[a] + half) << "]\n";
-    body << "set xlabel 'x [m]'\nset ylabel 'y [m]'\nset zlabel 'z [m]' rotate parallel\n";
-    body << "set grid xtics ytics ztics\nset border 4095 lc rgb '#a0a0a0'\n";
-    body << "set title 'isometric view' offset 0, -1\n";
-    body << plotLine("splot", {0, 1, 2});
-  }
-  // The orthographic panels, at one scale.
-  body << "set origin 0, 0\nset size 1, 1\n";
-  body << "set border 15 lc rgb '#404040'\nset grid xtics ytics\nunset zlabel\nset tics out\n";
-  for (const PanelMapping& m : layout.panels) {
-    body << margins(m.left, m.right, m.top, m.bottom, w, h);
-    body << "set title " << gnuplotQuote(m.name) << " offset 0, -0.6\n";
-    body << "set xrange [" << number(m.h0) << ":" << number(m.h1) << "]\nset yrange [" << number(m.v0) << ":"
-         << number(m.v1) << "]\n";
-    body << "set xlabel '" << kAxisNames[m.horizontal] << " [m]' offset 0, 0.3\nset ylabel '" << kAxisNames[m.vertical]
-         << " [m]' offset 1, 0\n";
-    body << plotLine("plot", {m.horizontal, m.vertical});
-  }
-  // The legend: an empty plot whose key lists every kind of curve once.
-  body << "unset title\nunset xlabel\nunset ylabel\nunset tics\nunset grid\nunset border\n";
-  body << margins(10, g.width - 10, g.height - g.legendBand + 4, g.height - 4, w, h);
-  body << "set xrange [0:1]\nset yrange [0:1]\n";
-  body << "set key inside left top Left reverse vertical samplen 3 spacing 1.1 maxrows "
-       << legendRowsOf(legend.size()) << " width 2\n";
-  // (A plot of key entries alone trips an assertion in gnuplot 5.4: one invisible curve first.)
-  std::vector<std::string> keys = {"-1 with lines lc rgb 'white' notitle"};
-  for (const auto& [style, title] : legend) keys.push_back(cat("keyentry ", style, " title ", gnuplotQuote(title)));
-  body << "plot " << join(keys, ", \\\n     ") << "\n";
+  body << isometricPanel(scene, g, drawn.curves) << orthographicPanels(layout, g, drawn.curves)
+       << legendPanel(legend, g);
   body << "unset multiplot\n";
-  job.body = body.str();
-  return detail::render(job, output, settings);
+  drawn.job.body = body.str();
+  return detail::render(drawn.job, output, settings);
 }
 
 // ---- Orientation error over time ---------------------------------------------------------------
