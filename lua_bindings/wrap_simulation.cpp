@@ -84,28 +84,15 @@ Disturbance readDisturbance(lua_State* L, int idx, int arg, const std::string& w
 
 const char* statusName(RunStatus s) { return s == RunStatus::Completed ? "completed" : "diverged"; }
 
-/// osclab.simulate{ plant, controller, model, trajectory, q0, qd0, duration, rate, ... }
-int simulateFn(lua_State* L) {
-  Options o(L, 1, 1,
-            {"plant", "controller", "model", "trajectory", "q0", "qd0", "duration", "rate", "integrator",
-             "accuracy", "torque_limit", "noise", "delay", "disturbance", "gains", "label", "record",
-             "max_joint_speed", "max_joint_angle", "max_step"});
-  if (!o.has("plant")) o.missing("plant", "an Arm or a SpringMassDamper");
-  o.push("plant");
-  const SystemDescription* plantPtr = testSystem(L, -1);
-  if (!plantPtr) o.fail("plant", "Arm or SpringMassDamper expected, got " + typeName(L, -1));
-  SystemDescription plant = *plantPtr;
-  lua_pop(L, 1);
-  SystemDescription model = plant;
-  if (o.push("model") != LUA_TNIL) {
-    const SystemDescription* m = testSystem(L, -1);
-    if (!m) o.fail("model", "Arm or SpringMassDamper expected, got " + typeName(L, -1));
-    model = *m;
-  }
-  lua_pop(L, 1);
-  const int n = dof(plant);
+/// Option `key` (plant or model): an Arm or a SpringMassDamper.
+const SystemDescription* systemOption(lua_State* L, Options& o, const char* key) {
+  const SystemDescription* system = testSystem(L, -1);
+  if (!system) o.fail(key, "Arm or SpringMassDamper expected, got " + typeName(L, -1));
+  return system;
+}
 
-  SimulationOptions opt;
+/// q0, qd0, duration, rate, the integrator and its step and accuracy.
+void readTiming(lua_State* L, Options& o, const SystemDescription& plant, SimulationOptions& opt) {
   opt.q0 = initialState(L, o, "q0", plant);
   opt.qd0 = initialState(L, o, "qd0", plant);
   opt.duration = o.positive("duration", opt.duration);
@@ -116,15 +103,21 @@ int simulateFn(lua_State* L) {
   if (o.has("max_step")) opt.maxStepSize = o.positive("max_step", 0);
   opt.accuracy = o.positive("accuracy", opt.accuracy);
   if (opt.accuracy >= 1) o.fail("accuracy", "must be in (0, 1), got " + formatNumber(opt.accuracy));
-  if (o.has("torque_limit")) {
-    Vec limit = o.gain("torque_limit", Vec());
-    if (limit.size() == 1) limit = Vec::Constant(n, limit(0));
-    if (limit.size() != n) o.fail("torque_limit", cat("expected a number or ", n, " values, got ", limit.size()));
-    for (int i = 0; i < n; ++i)
-      if (!(limit(i) > 0))
-        o.fail("torque_limit", cat("entry ", i + 1, " must be > 0 (math.huge for none), got ", formatNumber(limit(i))));
-    opt.torqueLimit = limit;
-  }
+}
+
+/// torque_limit: one number for every joint or one per joint, each > 0.
+Vec readTorqueLimit(Options& o, int n) {
+  Vec limit = o.gain("torque_limit", Vec());
+  if (limit.size() == 1) limit = Vec::Constant(n, limit(0));
+  if (limit.size() != n) o.fail("torque_limit", cat("expected a number or ", n, " values, got ", limit.size()));
+  for (int i = 0; i < n; ++i)
+    if (!(limit(i) > 0))
+      o.fail("torque_limit", cat("entry ", i + 1, " must be > 0 (math.huge for none), got ", formatNumber(limit(i))));
+  return limit;
+}
+
+/// noise = { q_std, qd_std, seed }, into opt.noise when given.
+void readNoise(lua_State* L, Options& o, SimulationOptions& opt) {
   if (o.push("noise") != LUA_TNIL) {
     Options no(L, -1, 1, {"q_std", "qd_std", "seed"}, "option 'noise'");
     opt.noise.qStd = no.nonNegative("q_std", 0.0);
@@ -134,7 +127,11 @@ int simulateFn(lua_State* L) {
     opt.noise.seed = static_cast<std::uint64_t>(seed);
   }
   lua_pop(L, 1);
-  opt.computationDelay = o.boolean("delay", false);
+}
+
+/// disturbance = { force, start, stop } or a list of them.
+std::vector<Disturbance> readDisturbances(lua_State* L, Options& o) {
+  std::vector<Disturbance> out;
   if (o.push("disturbance") != LUA_TNIL) {
     int idx = lua_gettop(L);
     if (lua_type(L, idx) != LUA_TTABLE) o.fail("disturbance", "table expected, got " + typeName(L, idx));
@@ -142,89 +139,90 @@ int simulateFn(lua_State* L) {
     bool single = lua_rawget(L, idx) != LUA_TNIL;
     lua_pop(L, 1);
     if (single) {
-      opt.disturbances.push_back(readDisturbance(L, idx, 1, "option 'disturbance'"));
+      out.push_back(readDisturbance(L, idx, 1, "option 'disturbance'"));
     } else {
       lua_Integer count = static_cast<lua_Integer>(lua_rawlen(L, idx));
       if (count == 0) o.fail("disturbance", "expected { force = ..., start = ..., stop = ... } or a list of them");
       for (lua_Integer i = 1; i <= count; ++i) {
         lua_rawgeti(L, idx, i);
-        opt.disturbances.push_back(readDisturbance(L, -1, 1, cat("option 'disturbance'[", i, "]")));
+        out.push_back(readDisturbance(L, -1, 1, cat("option 'disturbance'[", i, "]")));
         lua_pop(L, 1);
       }
     }
   }
   lua_pop(L, 1);
-  // A Trajectory, a table { at = function(t) ..., dim, space, duration }, or a function of t
-  // (its space and dim from the controller, below).
-  int trajectoryFunction = 0;
+  return out;
+}
+
+/// trajectory: a Trajectory or a table { at = function(t) ..., dim, space, duration } into
+/// opt.trajectory; a bare function of t stays on the stack and its index is returned (its
+/// space and dim come from the controller: trajectoryFromFunction).
+int readTrajectory(lua_State* L, Options& o, SimulationOptions& opt) {
   const int trajectoryType = o.push("trajectory");
-  if (trajectoryType == LUA_TFUNCTION) {
-    trajectoryFunction = lua_gettop(L);
-  } else {
-    bool luaTable = false;
-    if (trajectoryType == LUA_TTABLE) {
-      luaTable = lua_getfield(L, -1, "at") != LUA_TNIL;
-      lua_pop(L, 1);
-    }
-    if (luaTable) {
-      opt.trajectory = tableTrajectory(L, -1, 1, "option 'trajectory'");
-    } else if (trajectoryType != LUA_TNIL) {
-      if (!testUserdata(L, -1, kTrajectoryType))
-        o.fail("trajectory", "Trajectory expected (osclab.set_point{...}, osclab.quintic{...}, ...; or one written in "
-                             "Lua: a function(t) returning position, velocity, acceleration, or a table { at = "
-                             "function(t) ... end, dim = ... }), got " + typeName(L, -1));
-      opt.trajectory = argTrajectory(L, lua_gettop(L));
-    }
+  if (trajectoryType == LUA_TFUNCTION) return lua_gettop(L);
+  bool luaTable = false;
+  if (trajectoryType == LUA_TTABLE) {
+    luaTable = lua_getfield(L, -1, "at") != LUA_TNIL;
     lua_pop(L, 1);
   }
-  opt.record = o.boolean("record", true);
-  opt.maxJointSpeed = o.positive("max_joint_speed", opt.maxJointSpeed);
-  opt.maxJointAngle = o.positive("max_joint_angle", opt.maxJointAngle);
-
-  int gainsIdx = 0;
-  if (o.push("gains") != LUA_TNIL) {
-    if (lua_type(L, -1) != LUA_TTABLE) o.fail("gains", "table expected, got " + typeName(L, -1));
-    gainsIdx = lua_gettop(L);
-  } else {
-    lua_pop(L, 1);
+  if (luaTable) {
+    opt.trajectory = tableTrajectory(L, -1, 1, "option 'trajectory'");
+  } else if (trajectoryType != LUA_TNIL) {
+    if (!testUserdata(L, -1, kTrajectoryType))
+      o.fail("trajectory", "Trajectory expected (osclab.set_point{...}, osclab.quintic{...}, ...; or one written in "
+                           "Lua: a function(t) returning position, velocity, acceleration, or a table { at = "
+                           "function(t) ... end, dim = ... }), got " + typeName(L, -1));
+    opt.trajectory = argTrajectory(L, lua_gettop(L));
   }
+  lua_pop(L, 1);
+  return 0;
+}
 
-  if (!o.has("controller")) o.missing("controller", "a built-in controller or a function(ctx) returning torques");
-  o.push("controller");
-  int ctrlIdx = lua_gettop(L);
-  std::unique_ptr<LuaFunctionController> luaController;
-  Controller* controller = nullptr;
+/// gains (for a Lua controller): its stack index, left on the stack; 0 when not given.
+int readGains(lua_State* L, Options& o) {
+  if (o.push("gains") == LUA_TNIL) {
+    lua_pop(L, 1);
+    return 0;
+  }
+  if (lua_type(L, -1) != LUA_TTABLE) o.fail("gains", "table expected, got " + typeName(L, -1));
+  return lua_gettop(L);
+}
+
+/// The controller at the top of the stack: a built-in one (which has its own gains), or a Lua
+/// function or table, wrapped into `luaController`.
+Controller* controllerOption(lua_State* L, Options& o, int ctrlIdx, int gainsIdx,
+                             std::unique_ptr<LuaFunctionController>& luaController) {
   if (LuaBuiltinController* b = testBuiltinController(L, ctrlIdx)) {
     if (gainsIdx)
       o.fail("gains", cat("only for Lua controllers: the built-in controller '", b->kind,
                           "' has its own gains (change them with ctrl:with{...})"));
-    controller = b->controller.get();
-  } else if (lua_type(L, ctrlIdx) == LUA_TFUNCTION || lua_type(L, ctrlIdx) == LUA_TTABLE) {
+    return b->controller.get();
+  }
+  if (lua_type(L, ctrlIdx) == LUA_TFUNCTION || lua_type(L, ctrlIdx) == LUA_TTABLE) {
     luaController = std::make_unique<LuaFunctionController>(L, ctrlIdx, gainsIdx);
-    controller = luaController.get();
-  } else {
-    o.fail("controller", "Controller or function(ctx) expected, got " + typeName(L, ctrlIdx));
+    return luaController.get();
   }
-  if (dof(model) != n)
-    o.fail("model", cat("the model '", name(model), "' has ", dof(model), " joints, the plant '", name(plant),
-                        "' has ", n));
-  if (trajectoryFunction) {
-    // A bare function follows the space the built-in controller tracks in; a Lua controller
-    // could read either, so it must say.
-    const LuaBuiltinController* b = testBuiltinController(L, ctrlIdx);
-    if (!b)
-      o.fail("trajectory", "a function of t with a Lua controller: say which space it is in with "
-                           "osclab.trajectory{ at = f, dim = ..., space = \"joint\" or \"task\" }");
-    const bool joint = b->kind == "alpha_beta" || b->kind == "joint_pd" || b->kind == "computed_torque";
-    opt.trajectory = functionTrajectory(L, trajectoryFunction, joint ? n : taskDim(plant),
-                                        joint ? TrajectorySpace::Joint : TrajectorySpace::Task);
-  }
-  if (opt.trajectory) callTrajectoryFrom(L, *opt.trajectory);
-  std::string label = o.string("label", controller->name());
+  o.fail("controller", "Controller or function(ctx) expected, got " + typeName(L, ctrlIdx));
+}
 
+/// A bare function of t follows the space the built-in controller tracks in; a Lua controller
+/// could read either, so it must say.
+TrajectoryPtr trajectoryFromFunction(lua_State* L, Options& o, int function, int ctrlIdx, const SystemDescription& plant) {
+  const LuaBuiltinController* b = testBuiltinController(L, ctrlIdx);
+  if (!b)
+    o.fail("trajectory", "a function of t with a Lua controller: say which space it is in with "
+                         "osclab.trajectory{ at = f, dim = ..., space = \"joint\" or \"task\" }");
+  const bool joint = b->kind == "alpha_beta" || b->kind == "joint_pd" || b->kind == "computed_torque";
+  return functionTrajectory(L, function, joint ? dof(plant) : taskDim(plant),
+                            joint ? TrajectorySpace::Joint : TrajectorySpace::Task);
+}
+
+/// The run, as a Result for Lua; the observer (the report's) sees it first.
+LuaResult runSimulation(const SystemDescription& plant, Controller& controller, const SystemDescription& model,
+                        const SimulationOptions& opt, const std::string& label) {
   LuaResult r;
   try {
-    r.result = simulate(plant, *controller, model, opt);
+    r.result = simulate(plant, controller, model, opt);
   } catch (const std::invalid_argument&) {
     throw;
   } catch (const std::exception& e) {
@@ -240,7 +238,49 @@ int simulateFn(lua_State* L) {
     } catch (...) {  // a report that misses a run, never a run that fails for a report
     }
   }
-  pushResult(L, std::move(r));
+  return r;
+}
+
+/// osclab.simulate{ plant, controller, model, trajectory, q0, qd0, duration, rate, ... }:
+/// the options read in a fixed order (so the first bad one is the one named), then the run.
+int simulateFn(lua_State* L) {
+  Options o(L, 1, 1,
+            {"plant", "controller", "model", "trajectory", "q0", "qd0", "duration", "rate", "integrator",
+             "accuracy", "torque_limit", "noise", "delay", "disturbance", "gains", "label", "record",
+             "max_joint_speed", "max_joint_angle", "max_step"});
+  if (!o.has("plant")) o.missing("plant", "an Arm or a SpringMassDamper");
+  o.push("plant");
+  SystemDescription plant = *systemOption(L, o, "plant");
+  lua_pop(L, 1);
+  SystemDescription model = plant;
+  if (o.push("model") != LUA_TNIL) model = *systemOption(L, o, "model");
+  lua_pop(L, 1);
+  const int n = dof(plant);
+
+  SimulationOptions opt;
+  readTiming(L, o, plant, opt);
+  if (o.has("torque_limit")) opt.torqueLimit = readTorqueLimit(o, n);
+  readNoise(L, o, opt);
+  opt.computationDelay = o.boolean("delay", false);
+  opt.disturbances = readDisturbances(L, o);
+  const int trajectoryFunction = readTrajectory(L, o, opt);
+  opt.record = o.boolean("record", true);
+  opt.maxJointSpeed = o.positive("max_joint_speed", opt.maxJointSpeed);
+  opt.maxJointAngle = o.positive("max_joint_angle", opt.maxJointAngle);
+  const int gainsIdx = readGains(L, o);
+
+  if (!o.has("controller")) o.missing("controller", "a built-in controller or a function(ctx) returning torques");
+  o.push("controller");
+  const int ctrlIdx = lua_gettop(L);
+  std::unique_ptr<LuaFunctionController> luaController;
+  Controller* controller = controllerOption(L, o, ctrlIdx, gainsIdx, luaController);
+  if (dof(model) != n)
+    o.fail("model", cat("the model '", name(model), "' has ", dof(model), " joints, the plant '", name(plant),
+                        "' has ", n));
+  if (trajectoryFunction) opt.trajectory = trajectoryFromFunction(L, o, trajectoryFunction, ctrlIdx, plant);
+  if (opt.trajectory) callTrajectoryFrom(L, *opt.trajectory);
+  std::string label = o.string("label", controller->name());
+  pushResult(L, runSimulation(plant, *controller, model, opt, label));
   return 1;
 }
 
