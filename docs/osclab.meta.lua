@@ -701,3 +701,92 @@ function osclab.plot_terminal(opts) end
 ---@param opts osclab.SimulateOptions
 ---@return osclab.Result
 function osclab.simulate(opts) end
+
+-- ---------------------------------------------------------------------------------------------
+-- The lab helper library (lab and scratch scripts only; docs/authoring.md, "osclab.labkit")
+-- ---------------------------------------------------------------------------------------------
+
+---What an experiment's run function gets as its third argument.
+---@class osclab.RunInfo
+---@field name string      the experiment's name: the stem of its files
+---@field plots boolean    true in a practice run (plots and CSVs are drawn), false when grading
+---@field grading boolean
+
+---The figure writer kit.figures hands its body: each file is the experiment's name + a suffix.
+---A `results` argument is one Result (drawn with its methods) or a list (drawn together).
+---@class osclab.FigureWriter
+local FigureWriter = {}
+---Rows 1-3 of the error channel e (a pose task's position rows): NAME_position_error.png.
+---@param results osclab.Result|osclab.Result[]
+---@param title string
+function FigureWriter.position_error(results, title) end
+---The orientation error over time: NAME_orientation_error.png.
+---@param results osclab.Result|osclab.Result[]
+---@param title string
+function FigureWriter.orientation_error(results, title) end
+---The joint angles: NAME_q.png, or joint `joint` alone: NAME_q<joint>.png.
+---@param results osclab.Result|osclab.Result[]
+---@param title string
+---@param joint? integer
+function FigureWriter.joints(results, title, joint) end
+---The 3-D picture with plot_3d's options (snapshots, target, title, ...): NAME<suffix>_3d.png.
+---@param results osclab.Result|osclab.Result[]
+---@param options osclab.Plot3DOptions
+---@param suffix? string
+function FigureWriter.view(results, options, suffix) end
+---The run's recording: NAME<suffix>.csv.
+---@param result osclab.Result
+---@param suffix? string
+function FigureWriter.csv(result, suffix) end
+
+---@class osclab.Labkit
+osclab.labkit = {}
+---A new table with the fields of each table in order, later over earlier (shallow; nil skipped).
+---@param ... table|nil
+---@return table
+function osclab.labkit.merge(...) end
+---The tip's position at the last recorded sample.
+---@param res osclab.Result
+---@return osclab.Vec
+function osclab.labkit.final_x(res) end
+---The tip's path, every `step`-th sample (default 1), as a (rows x width) matrix.
+---@param res osclab.Result
+---@param step? integer
+---@return osclab.Mat
+function osclab.labkit.tip_path(res, step) end
+---Largest Euclidean distance between two paths sampled alike, and its row (math.huge if their lengths differ).
+---@param a osclab.Mat
+---@param b osclab.Mat
+---@return number distance, integer row
+function osclab.labkit.path_distance(a, b) end
+---The engine's model at (q, qd): M, Cqd, g, J, Jdqd, x, Lambda, and qdd when tau is given.
+---@param arm osclab.Arm
+---@param q osclab.VecLike
+---@param qd? osclab.VecLike
+---@param tau? osclab.VecLike
+---@return {M: osclab.Mat, Cqd: osclab.Vec, g: osclab.Vec, J: osclab.Mat, Jdqd: osclab.Vec, x: osclab.Vec, Lambda: osclab.Mat, qdd?: osclab.Vec}
+function osclab.labkit.model_at(arm, q, qd, tau) end
+---The planar two-link arm's joint angles putting the tip at x; elbow "down" (default) or "up".
+---@param x osclab.VecLike
+---@param l1? number
+---@param l2? number
+---@param elbow? "up"|"down"
+---@return osclab.Vec
+function osclab.labkit.two_link_ik(x, l1, l2, elbow) end
+---Runs `plots` in a practice run only; returns the error text if it failed (nil otherwise).
+---@param run osclab.RunInfo
+---@param plots fun()
+---@return string|nil why
+function osclab.labkit.draw(run, plots) end
+---An experiment's figures and CSVs through a writer that names the files after it, in a
+---practice run only; returns why a figure could not be drawn (nil when all were).
+---@param run osclab.RunInfo
+---@param body fun(f: osclab.FigureWriter)
+---@return string|nil why
+function osclab.labkit.figures(run, body) end
+---Appends "plots of NAME skipped: REASON" for each outcome with plots_skipped, sorted by name,
+---to `lines` (a new list if nil) and returns it: the last line of a lab's summary.
+---@param outcomes table<string, any>
+---@param lines? string[]
+---@return string[]
+function osclab.labkit.plot_notes(outcomes, lines) end

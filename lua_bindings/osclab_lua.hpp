@@ -24,6 +24,11 @@ int openOsclab(lua_State* L);
 /// global constructors `vec{...}`, `mat{{...},...}`, and the metatables. Returns 0.
 int openMatrices(lua_State* L);
 
+/// Pushes osclab.labkit, the lab-side helper library (lua_bindings/labkit.lua; lab and scratch
+/// scripts only, never a student's state), loaded as the chunk "=[osclab]". Throws
+/// std::logic_error if the embedded source does not load.
+void pushLabkit(lua_State* L);
+
 // ---- Crossing values between states: only numbers, vectors and matrices ----------------------
 void pushVector(lua_State* L, const Vec& v);
 void pushMatrix(lua_State* L, const Mat& m);

@@ -156,106 +156,6 @@ end
 return expect
 )lua";
 
-// osclab.labkit: the small helpers every lab script used to repeat (docs/authoring.md, "The lab
-// helper library"). Plain Lua over the public API, so a lab author can read what each one does.
-const char* kLabkitSource = R"lua(
-local kit = {}
-
---- A new table: the fields of each table in order, later ones over earlier ones (shallow).
---- kit.merge(GAINS, { target = {1, 2} }) is how a lab builds params from shared defaults.
-function kit.merge(...)
-  local out = {}
-  for i = 1, select("#", ...) do
-    local t = select(i, ...)
-    if t ~= nil then
-      if type(t) ~= "table" then error("labkit.merge: argument #" .. i .. " should be a table, got a " .. type(t), 2) end
-      for k, v in pairs(t) do out[k] = v end
-    end
-  end
-  return out
-end
-
-local function tip_channel(res, who)
-  local x = res:channel("x")
-  if #x == 0 then error(who .. ": the run recorded no samples of x", 3) end
-  return x
-end
-
---- The tip's position at the last sample, a vector (the recorded channel x).
-function kit.final_x(res)
-  local x = tip_channel(res, "labkit.final_x")
-  local last = {}
-  for i = 1, select(2, x:size()) do last[i] = x[#x][i] end
-  return vec(last)
-end
-
---- The tip's path, every `step`-th sample from the first (default 1), as a (rows x width)
---- matrix: what two runs are compared by (kit.path_distance).
-function kit.tip_path(res, step)
-  step = step or 1
-  local x = tip_channel(res, "labkit.tip_path")
-  local width = select(2, x:size())
-  local rows = {}
-  for k = 1, #x, step do
-    local row = {}
-    for i = 1, width do row[i] = x[k][i] end
-    rows[#rows + 1] = row
-  end
-  return mat(rows)
-end
-
---- Largest Euclidean distance between two paths sampled alike (rows of a matrix), and its row.
---- A run that ended early (diverged) has fewer rows: the missing part counts as infinitely far,
---- and the row returned is the first one missing.
-function kit.path_distance(a, b)
-  local na, width = a:size()
-  local nb = b:size()
-  if na ~= nb then return math.huge, math.min(na, nb) end
-  local worst, at = 0, 1
-  for k = 1, na do
-    local sum = 0
-    for i = 1, width do sum = sum + (a[k][i] - b[k][i]) ^ 2 end
-    local d = math.sqrt(sum)
-    if not (d <= worst) then worst, at = d, k end
-  end
-  return worst, at
-end
-
---- The model's queries at (q, qd) from the engine's Simbody model of `system` (an Arm): M, Cqd,
---- g, J, Jdqd, x, Lambda, and qdd = M^-1 (tau - C qd - g) when `tau` is given.
-function kit.model_at(system, q, qd, tau)
-  local m = system:model(q, qd or vec.zeros(#q))
-  return { M = m.M, Cqd = m.Cqd, g = m.g, J = m.J, Jdqd = m.Jdqd, x = m.x, Lambda = m.Lambda,
-           qdd = tau and m:forward_dynamics(tau) or nil }
-end
-
---- Inverse kinematics of the planar two-link arm (theory.md): the joint angles that put the tip
---- at x = (x, y). cos q2 = (x^2 + y^2 - l1^2 - l2^2) / (2 l1 l2), clamped to [-1, 1] (a target
---- out of reach gives the stretched arm pointing at it); elbow "down" (q2 >= 0, the default) or
---- "up" (q2 <= 0); q1 = atan2(y, x) - atan2(l2 sin q2, l1 + l2 cos q2).
-function kit.two_link_ik(x, l1, l2, elbow)
-  l1, l2 = l1 or 1, l2 or 1
-  if elbow ~= nil and elbow ~= "up" and elbow ~= "down" then
-    error("labkit.two_link_ik: elbow should be \"up\" or \"down\", got " .. tostring(elbow), 2)
-  end
-  local c2 = (x[1] ^ 2 + x[2] ^ 2 - l1 ^ 2 - l2 ^ 2) / (2 * l1 * l2)
-  c2 = math.max(-1, math.min(1, c2))
-  local s2 = math.sqrt(1 - c2 * c2)
-  if elbow == "up" then s2 = -s2 end
-  return vec{ math.atan(x[2], x[1]) - math.atan(l2 * s2, l1 + l2 * c2), math.atan(s2, c2) }
-end
-
---- Draws a run's plots in a practice run only (run.plots). A plot that cannot be drawn does not
---- fail the experiment: the reason is returned (nil when all went well) for the outcome.
-function kit.draw(run, plots)
-  if not run.plots then return nil end
-  local ok, err = pcall(plots)
-  return not ok and tostring(err) or nil
-end
-
-return kit
-)lua";
-
 // Vectors and matrices as a flat list of numbers (row-major), for osclab.expect; nil otherwise.
 int flattenValue(lua_State* L) {
   Mat m;
@@ -650,9 +550,7 @@ void openLabHelpers(lua_State* L) {
   lua_setfield(L, LUA_REGISTRYINDEX, "osclab.expect_reset");
   lua_setfield(L, -2, "expect");
 
-  if (luaL_loadbufferx(L, kLabkitSource, std::strlen(kLabkitSource), "=[osclab]", "t") != LUA_OK)
-    throw std::logic_error(std::string("osclab.labkit: ") + lua_tostring(L, -1));
-  lua_call(L, 0, 1);
+  lua::pushLabkit(L);  // osclab.labkit (lua_bindings/labkit.lua)
   lua_setfield(L, -2, "labkit");
   lua_pop(L, 1);
 
