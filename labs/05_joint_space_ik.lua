@@ -361,12 +361,6 @@ return osclab.lab{
   },
 
   summary = function(outcomes)
-    local notes = {}
-    for name, out in pairs(outcomes) do
-      if type(out) == "table" and out.plots_skipped then
-        notes[#notes + 1] = "plots of " .. name .. " skipped: " .. out.plots_skipped
-      end
-    end
     local lines = { "", "Differencing on the circle (after the first 0.25 s):",
       string.format("  %-34s %12s %12s %14s %10s %14s", "variant", "rms tip [m]", "max tip [m]",
                     "qdd_d rms err", "lag [T]", "chatter [N m]") }
@@ -379,8 +373,6 @@ return osclab.lab{
           o.rms_tip_error, o.max_tip_error, o.qdd_rms_error, o.lag / o.period, o.torque_chatter)
       end
     end
-    table.sort(notes)
-    for _, n in ipairs(notes) do lines[#lines + 1] = n end
-    return lines
+    return kit.plot_notes(outcomes, lines)   -- and a note for each experiment whose plots were skipped
   end,
 }

@@ -321,12 +321,6 @@ return osclab.lab{
   },
 
   summary = function(o)
-    local notes = {}
-    for name, out in pairs(o) do
-      if type(out) == "table" and out.plots_skipped then
-        notes[#notes + 1] = "plots of " .. name .. " skipped: " .. out.plots_skipped
-      end
-    end
     local lines = {}
     local sp = o.set_point
     if sp and sp.pd_deviation then
@@ -356,8 +350,6 @@ return osclab.lab{
       lines[#lines + 1] = "  " .. table.concat(row, "  ", 1, 6)
       lines[#lines + 1] = "  " .. table.concat(row, "  ", 7, #row)
     end
-    table.sort(notes)
-    for _, n in ipairs(notes) do lines[#lines + 1] = n end
-    return lines
+    return kit.plot_notes(o, lines)   -- and a note for each experiment whose plots were skipped
   end,
 }

@@ -272,12 +272,6 @@ return osclab.lab{
   checks = checks,
 
   summary = function(o)
-    local notes = {}
-    for name, out in pairs(o) do
-      if type(out) == "table" and out.plots_skipped then
-        notes[#notes + 1] = "plots of " .. name .. " skipped: " .. out.plots_skipped
-      end
-    end
     local lines = { "The family, every task and condition (errors in m; peak torque in N m):",
       string.format("  %-30s %-34s %10s %10s %10s %8s %6s %s", "task, condition", "controller", "rms", "max",
                     "final", "peak tau", "sat.", "status") }
@@ -304,8 +298,6 @@ return osclab.lab{
           case.label, case.measured[1], case.measured[2], case.predicted[1], case.predicted[2])
       end
     end
-    table.sort(notes)
-    for _, n in ipairs(notes) do lines[#lines + 1] = n end
-    return lines
+    return kit.plot_notes(o, lines)   -- and a note for each experiment whose plots were skipped
   end,
 }

@@ -302,12 +302,6 @@ return osclab.lab{
   },
 
   summary = function(o)
-    local notes = {}
-    for name, out in pairs(o) do
-      if type(out) == "table" and out.plots_skipped then
-        notes[#notes + 1] = "plots of " .. name .. " skipped: " .. out.plots_skipped
-      end
-    end
     local lines = {}
     local h = o.posture_hold
     if h and h.tip_motion then
@@ -320,8 +314,6 @@ return osclab.lab{
       lines[#lines + 1] = string.format("Circle: tip error after 0.5 s %.2e m with posture control, %.2e m without; "
         .. "q3 ranges over %.3f rad with, %.3f rad without", c.tracking, c.free_tracking, c.q3_range, c.free_q3_range)
     end
-    table.sort(notes)
-    for _, n in ipairs(notes) do lines[#lines + 1] = n end
-    return lines
+    return kit.plot_notes(o, lines)   -- and a note for each experiment whose plots were skipped
   end,
 }

@@ -612,12 +612,6 @@ return osclab.lab{
   },
 
   summary = function(o)
-    local notes = {}
-    for name, out in pairs(o) do
-      if type(out) == "table" and out.plots_skipped then
-        notes[#notes + 1] = "plots of " .. name .. " skipped: " .. out.plots_skipped
-      end
-    end
     local lines = {}
     local ps = o.position_step
     if ps and ps.position then
@@ -662,8 +656,6 @@ return osclab.lab{
         end
       end
     end
-    table.sort(notes)
-    for _, n in ipairs(notes) do lines[#lines + 1] = n end
-    return lines
+    return kit.plot_notes(o, lines)   -- and a note for each experiment whose plots were skipped
   end,
 }

@@ -19,7 +19,7 @@ local N = arm.dof                                  -- 7 joints
 -- (docs/performance.md).
 local INTEGRATOR = "runge_kutta_nystrom4"
 local kit = osclab.labkit   -- the lab helper library (docs/authoring.md)
-local model_at, copy, draw = kit.model_at, kit.merge, kit.draw
+local model_at, copy, figures = kit.model_at, kit.merge, kit.figures
 local READY = arm:pose("ready")
 local LOWER, UPPER = vec.zeros(N), vec.zeros(N)
 for i, link in ipairs(arm.links) do LOWER[i], UPPER[i] = link.lower_limit, link.upper_limit end
@@ -49,6 +49,12 @@ local function gains_of(p)
   return { kp = kp, kv = kv, directions = vec(p.directions or { 1, 1, 1, 1, 1, 1 }),
            posture = vec(p.posture), posture_kp = p.posture_kp, posture_kv = p.posture_kv,
            limit_k = p.limit_k or 0, lower = LOWER, upper = UPPER }
+end
+
+--- A run of the student's law from q0 along `trajectory`, with the gains of p (gains_of).
+local function run_student(student, p, q0, trajectory, duration, label)
+  return osclab.simulate{ integrator = INTEGRATOR, plant = arm, controller = controller_of(student),
+                          gains = gains_of(p), trajectory = trajectory, q0 = q0, duration = duration, label = label }
 end
 
 --- The unit vector spanning the kernel of the pose Jacobian at q (the direction of self-motion).
@@ -209,7 +215,6 @@ end
 --- Experiment 2: hold the pose while the posture controller moves the arm along its self-motion
 --- (the posture `along` rad from q0 in the kernel of J); the same with the pinv projector.
 local function posture_hold(student, p, run)
-  local skipped = {}                   -- why plots could not be drawn, if they could not
   local q0 = vec(p.q0)
   local posture = q0 + p.along * self_motion_direction(q0)
   local hold = model_at(arm, q0).x
@@ -235,54 +240,41 @@ local function posture_hold(student, p, run)
       return Jt * F + NT_pinv * tau0
     end }))
   out.pinv_position_motion, out.pinv_orientation_motion = pose_motion(pinv)
-  skipped[#skipped + 1] = draw(run, function()
-    res:plot_3d{ snapshots = 6, target = hold, title = "Self-motion: the elbow swings, the flange stays",
-                 file = run.name .. "_3d.png" }
-    pinv:plot_3d{ snapshots = 6, target = hold, title = "The same with the pseudo-inverse projector",
-                  file = run.name .. "_pinv_3d.png" }
-    osclab.plot{ results = { res, pinv }, channel = "e", components = { 1, 2, 3 },
-                 title = "Position error while the posture moves [m]", file = run.name .. "_position_error.png" }
-    osclab.plot_orientation_error{ results = { res, pinv }, title = "Orientation error while the posture moves",
-                                   file = run.name .. "_orientation_error.png" }
-    osclab.plot{ results = { res, pinv }, channel = "q", title = "Joint angles [rad]", file = run.name .. "_q.png" }
-    res:csv(run.name .. ".csv")
-    pinv:csv(run.name .. "_pinv.csv")
+  out.plots_skipped = figures(run, function(f)
+    f.view(res, { snapshots = 6, target = hold, title = "Self-motion: the elbow swings, the flange stays" })
+    f.view(pinv, { snapshots = 6, target = hold, title = "The same with the pseudo-inverse projector" }, "_pinv")
+    f.position_error({ res, pinv }, "Position error while the posture moves [m]")
+    f.orientation_error({ res, pinv }, "Orientation error while the posture moves")
+    f.joints({ res, pinv }, "Joint angles [rad]")
+    f.csv(res)
+    f.csv(pinv, "_pinv")
   end)
-  out.plots_skipped = skipped[1]
   return out
 end
 
 --- Experiment 3: a pose set point from rest while the posture settles; each row's error against
 --- e_i(0) (1 + w_i t) exp(-w_i t).
 local function set_point(student, p, run)
-  local skipped = {}
   local q0 = vec(p.q0)
   local target = pose_target(q0, p.move, p.turn)
-  local res = osclab.simulate{ integrator = INTEGRATOR, plant = arm, controller = controller_of(student),
-    gains = gains_of(p), trajectory = osclab.set_point{ x = target }, q0 = q0, duration = p.duration,
-    label = "pose set point + posture" }
+  local res = run_student(student, p, q0, osclab.set_point{ x = target }, p.duration, "pose set point + posture")
   local kp = gains_of(p).kp
   local out = { result = res, final_q = res.final_q }
   out.position_deviation, out.position_t = closed_form_deviation(res, kp, { 1, 2, 3 })
   out.orientation_deviation, out.orientation_t = closed_form_deviation(res, kp, { 4, 5, 6 })
-  skipped[#skipped + 1] = draw(run, function()
-    res:plot{ "e", components = { 1, 2, 3 }, title = "Position error p_d - p (closed form: e0 (1 + wn t) exp(-wn t) per row)",
-              file = run.name .. "_position_error.png" }
-    res:plot_orientation_error{ title = "Orientation error log(R_d R^T) (on one axis: e0 (1 + wn t) exp(-wn t))",
-                                file = run.name .. "_orientation_error.png" }
-    res:plot_3d{ snapshots = 5, target = target, title = "Pose set point, posture in the null space",
-                 file = run.name .. "_3d.png" }
-    res:plot{ "q", title = "Joint angles (the posture settles in the null space)", file = run.name .. "_q.png" }
-    res:csv(run.name .. ".csv")
+  out.plots_skipped = figures(run, function(f)
+    f.position_error(res, "Position error p_d - p (closed form: e0 (1 + wn t) exp(-wn t) per row)")
+    f.orientation_error(res, "Orientation error log(R_d R^T) (on one axis: e0 (1 + wn t) exp(-wn t))")
+    f.view(res, { snapshots = 5, target = target, title = "Pose set point, posture in the null space" })
+    f.joints(res, "Joint angles (the posture settles in the null space)")
+    f.csv(res)
   end)
-  out.plots_skipped = skipped[1]
   return out
 end
 
 --- Experiment 4: the pose turned about the base's z axis, which drives joint p.joint towards its
 --- limit; null-space damping only, with the limit term (gain p.limit_k) and without it.
 local function joint_limits(student, p, run)
-  local skipped = {}
   local q0 = vec(READY)
   q0[p.joint] = p.start
   local m0 = arm:model(q0)
@@ -291,9 +283,7 @@ local function joint_limits(student, p, run)
   local traj = osclab.pose_trajectory{ path = osclab.straight_line{ from = p0, to = Rz * p0, duration = p.move },
                                        from = m0.R, to = Rz * m0.R, duration = p.move }
   local function go(k, label)
-    return osclab.simulate{ integrator = INTEGRATOR, plant = arm, controller = controller_of(student),
-      gains = gains_of(copy(p, { posture = q0:totable(), limit_k = k })), trajectory = traj, q0 = q0,
-      duration = p.move + p.settle, label = label }
+    return run_student(student, copy(p, { posture = q0:totable(), limit_k = k }), q0, traj, p.move + p.settle, label)
   end
   local with = go(p.limit_k, "with the limit term")
   local without = go(0, "without it")
@@ -302,33 +292,25 @@ local function joint_limits(student, p, run)
   out.free_margin = limit_margins(without)[p.joint]
   out.pose_error = with.max_error
   out.free_pose_error = without.max_error
-  skipped[#skipped + 1] = draw(run, function()
-    osclab.plot{ results = { with, without }, channel = "q", components = p.joint,
-                 title = string.format("Joint %d (range %.4f .. %.4f rad): with and without the limit term",
-                                       p.joint, LOWER[p.joint], UPPER[p.joint]),
-                 file = run.name .. "_q" .. p.joint .. ".png" }
-    osclab.plot{ results = { with, without }, channel = "e", components = { 1, 2, 3 },
-                 title = "Position error along the turn [m]", file = run.name .. "_position_error.png" }
-    osclab.plot_orientation_error{ results = { with, without }, title = "Orientation error along the turn",
-                                   file = run.name .. "_orientation_error.png" }
-    osclab.plot_3d{ results = { with, without }, snapshots = 5, title = "The pose turned about z: with and without the limit term",
-                    file = run.name .. "_3d.png" }
-    with:csv(run.name .. ".csv")
-    without:csv(run.name .. "_without.csv")
+  out.plots_skipped = figures(run, function(f)
+    f.joints({ with, without }, string.format("Joint %d (range %.4f .. %.4f rad): with and without the limit term",
+                                              p.joint, LOWER[p.joint], UPPER[p.joint]), p.joint)
+    f.position_error({ with, without }, "Position error along the turn [m]")
+    f.orientation_error({ with, without }, "Orientation error along the turn")
+    f.view({ with, without }, { snapshots = 5, title = "The pose turned about z: with and without the limit term" })
+    f.csv(with)
+    f.csv(without, "_without")
   end)
-  out.plots_skipped = skipped[1]
   return out
 end
 
 --- Experiment 5: only some rows controlled (p.directions); a position set point from rest while
 --- the posture settles. The selected rows follow the closed form; the others drift.
 local function selection(student, p, run)
-  local skipped = {}
   local q0 = vec(p.q0)
   local target = pose_target(q0, p.move, { 0, 0, 0 })      -- the start's orientation
-  local res = osclab.simulate{ integrator = INTEGRATOR, plant = arm, controller = controller_of(student),
-    gains = gains_of(p), trajectory = osclab.set_point{ x = target }, q0 = q0, duration = p.duration,
-    label = "rows " .. table.concat(p.directions, " ") }
+  local res = run_student(student, p, q0, osclab.set_point{ x = target }, p.duration,
+                          "rows " .. table.concat(p.directions, " "))
   local kp = gains_of(p).kp
   local selected, free = {}, {}
   for i = 1, 6 do
@@ -345,15 +327,12 @@ local function selection(student, p, run)
   for _, i in ipairs(selected) do
     if i > 3 then out.held = math.max(out.held, math.abs(e[e.rows][i])) end
   end
-  skipped[#skipped + 1] = draw(run, function()
-    res:plot{ "e", components = { 1, 2, 3 }, title = "Position error: the selected rows, on the closed form [m]",
-              file = run.name .. "_position_error.png" }
-    res:plot_orientation_error{ title = "Orientation error: the free rows drift with the posture",
-                                file = run.name .. "_orientation_error.png" }
-    res:plot{ "q", title = "Joint angles", file = run.name .. "_q.png" }
-    res:csv(run.name .. ".csv")
+  out.plots_skipped = figures(run, function(f)
+    f.position_error(res, "Position error: the selected rows, on the closed form [m]")
+    f.orientation_error(res, "Orientation error: the free rows drift with the posture")
+    f.joints(res, "Joint angles")
+    f.csv(res)
   end)
-  out.plots_skipped = skipped[1]
   return out
 end
 
@@ -582,12 +561,6 @@ return osclab.lab{
   },
 
   summary = function(o)
-    local notes = {}
-    for name, out in pairs(o) do
-      if type(out) == "table" and out.plots_skipped then
-        notes[#notes + 1] = "plots of " .. name .. " skipped: " .. out.plots_skipped
-      end
-    end
     local lines = {}
     local h = o.posture_hold
     if h and h.position_motion and h.pinv_position_motion then
@@ -608,8 +581,6 @@ return osclab.lab{
       lines[#lines + 1] = string.format("Selection (position rows): closed form to %.1e; the free orientation rows drifted %.3f rad",
                                         s.deviation, s.drift)
     end
-    table.sort(notes)
-    for _, n in ipairs(notes) do lines[#lines + 1] = n end
-    return lines
+    return kit.plot_notes(o, lines)   -- and a note for each experiment whose plots were skipped
   end,
 }
