@@ -8,7 +8,7 @@ set -euo pipefail
 here="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
 build="${BUILD_DIR:-$here/build}"
 names=("$@")
-[ ${#names[@]} -gt 0 ] || names=(report_03.png view_still.png plot_3d_ur5e.png)
+[ ${#names[@]} -gt 0 ] || names=(report_03.png view_still.png view_ur5e_still.png view_panda_moving.png plot_3d_ur5e.png)
 for name in "${names[@]}"; do
   [ -f "$build/screenshots/$name" ] || { echo "update-docs-screenshots.sh: $build/screenshots/$name missing: run ctest --test-dir build -L browser and -R plot first" >&2; exit 1; }
   cp "$build/screenshots/$name" "$here/docs/images/$name"
