@@ -128,7 +128,10 @@ Json animationOf(const SystemDescription& plant, const SimulationResult& result,
     const Vec zero = Vec::Zero(model.dof());
     for (int r : frames) {
       model.setState(Eigen::Map<const Vec>(q.data.data() + static_cast<std::size_t>(r) * q.width, q.width), zero);
-      const std::vector<Vec3> p = model.jointPositions();
+      std::vector<Vec3> p = model.jointPositions();
+      // The base is the ground origin; a first joint above it (the Panda's at 0.333 m) stands on
+      // the base's column, drawn as the first link, as the PNGs draw it (lua_bindings/wrap_plot.cpp).
+      if (dim == 3 && p.front().norm() > 1e-9) p.insert(p.begin(), Vec3::Zero());
       points = static_cast<int>(p.size());
       for (const Vec3& v : p)
         for (int i = 0; i < dim; ++i) joints.push_back(quantized(v(i)));
