@@ -380,14 +380,20 @@ struct HeldArmShot {
   bool right() const { return window && upperArm && forearm && tip && background; }
 };
 
-HeldArmShot lookAtHeldArm(const Image& shot, double cx, double cy, double distance, double fov) {
-  HeldArmShot seen;
-  // The window: the white rectangle on the black root window.
-  int x0 = shot.width, x1 = -1, y0 = shot.height, y1 = -1;
+/// The visualizer's window in a capture: the white rectangle on the black root window, its
+/// pixel bounds [x0, x1] x [y0, y1]; false when there is none (wider than 100 pixels).
+bool findWindow(const Image& shot, int& x0, int& x1, int& y0, int& y1) {
+  x0 = shot.width, x1 = -1, y0 = shot.height, y1 = -1;
   for (int y = 0; y < shot.height; ++y)
     for (int x = 0; x < shot.width; ++x)
       if (near(shot.at(x, y), 255, 255, 255, 3)) x0 = std::min(x0, x), x1 = std::max(x1, x), y0 = std::min(y0, y), y1 = std::max(y1, y);
-  seen.window = x1 > x0 + 100;
+  return x1 > x0 + 100;
+}
+
+HeldArmShot lookAtHeldArm(const Image& shot, double cx, double cy, double distance, double fov) {
+  HeldArmShot seen;
+  int x0, x1, y0, y1;
+  seen.window = findWindow(shot, x0, x1, y0, y1);
   if (!seen.window) return seen;
   // Perspective: a point in the plane z = 0 lands (p - c) * (H / 2) / (distance tan(fov / 2)) from
   // the window's centre (y up on screen).
@@ -581,11 +587,8 @@ SpatialShot lookAtSpatialArm(const Image& shot, const std::string& log) {
   SpatialCamera camera;
   const auto start = printedPose(log, "start"), end = printedPose(log, "end");
   if (!camera.read(log) || end.size() < 2) return seen;
-  int x0 = shot.width, x1 = -1, y0 = shot.height, y1 = -1;
-  for (int y = 0; y < shot.height; ++y)
-    for (int x = 0; x < shot.width; ++x)
-      if (near(shot.at(x, y), 255, 255, 255, 3)) x0 = std::min(x0, x), x1 = std::max(x1, x), y0 = std::min(y0, y), y1 = std::max(y1, y);
-  seen.window = x1 > x0 + 100;
+  int x0, x1, y0, y1;
+  seen.window = findWindow(shot, x0, x1, y0, y1);
   if (!seen.window) return seen;
   auto armColoured = [&](double px, double py) {
     for (int dy = -3; dy <= 3; ++dy)
